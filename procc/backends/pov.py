@@ -481,6 +481,7 @@ def _cone_plan(a: np.ndarray, b: np.ndarray, r0: np.ndarray, r1: np.ndarray, mi:
     uniq, first = np.unique(end_id, return_index=True)
     first_end[uniq] = first                                   # first segment ending there
     pred = first_end[start_id]
+    pred[pred == np.arange(n)] = -1           # a segment shorter than the grid cell: no loop
     length = np.linalg.norm(b - a, axis=1)
     u = (b - a) / length[:, None]
     has = pred >= 0

@@ -496,3 +496,14 @@ def test_ir_rotation_matches_povray_rotate(tmp_path: Path) -> None:
     wrong[:3, :3] = m[:3, :3].T
     other = _render(emit_pov(scene(ir.Placed(box.shape, wrong, material="red"))), tmp_path, "x")
     assert not np.array_equal(rendered[(20, 35, 50)], other)
+
+
+def test_a_segment_shorter_than_the_point_grid_does_not_continue_itself() -> None:
+    """A trail of a particle at rest: a drawn segment shorter than the grid that matches
+    points (2**-21 of the extent) starts and ends on one grid point; it must not count as its
+    own straight continuation (that was an endless chain walk)."""
+    tiny = 1e-5
+    starts = [[50, 0, 0], [50 + tiny, 0, 0], [0, 0, 0]]
+    ends = [[50 + tiny, 0, 0], [50 + 2 * tiny, 0, 0], [50, 0, 0]]
+    text = emit_pov(scene(ir.Placed(cones(starts, ends, [0.1] * 3, [0.1] * 3))))
+    assert 1 <= text.count("cylinder{") <= 3

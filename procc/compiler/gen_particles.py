@@ -31,7 +31,9 @@ from procc.compiler.evaluate import Built, GenContext, generator, make_primitive
 from procc.compiler.expr import (EXTERNAL_FUNCS, CallValue, Compiled, Ctx, ExprCompiler, Symbol,
                                  Value, describe, did_you_mean)
 from procc.compiler.kernels import cloth as C
+from procc.compiler.gen_terrain import TerrainSampler
 from procc.compiler.kernels import particles as K
+from procc.compiler.kernels.heightfield import HeightfieldCollider
 from procc.compiler.props import Props, as_choice, as_float, as_vec
 from procc.compiler.scope import DeclInstance, DeclRef
 from procc.dsl import ast
@@ -43,7 +45,7 @@ MAX_GRID = 256                  # cells along the longest side of a media / blob
 # ---- the block's entries, with keyword-split properties joined again --------------------------
 
 _JOINED = ("force", "material", "color_by")   # `force drag 0.02`, `color_by speed 0 to 8`
-_FORCE_OPTIONS = ("scale", "speed", "radius")
+_FORCE_OPTIONS = ("scale", "speed", "radius", "damping")
 
 
 @dataclass
@@ -506,7 +508,10 @@ _FORCE_PARAMS: dict[str, tuple[str, ...]] = {
     "turbulence": ("strength", "scale", "speed", "modes"),
     "vortex": ("center", "axis", "strength", "radius"),
     "attractor": ("point", "strength", "softening"), "nbody": ("G", "softening"),
+    "spring": ("a", "b", "k", "rest", "damping"), "connect": ("radius", "k", "damping"),
+    "repel": ("radius", "strength", "damping"),
 }
+MAX_CONNECT = 10_000_000        # springs one `force connect` may create
 
 
 def _force_values(p: Props, ent: Entry) -> tuple[str, dict[str, Value], SourceSpan]:
@@ -591,7 +596,125 @@ def _make_force(name: str, b: dict[str, Value], span: SourceSpan, what: str,
     if name == "attractor":
         return K.Attractor(_vec(b, "point", span, what), _num(b, "strength", span, what),
                            _num(b, "softening", span, what, 0.01))
-    return K.NBodyGravity(_num(b, "G", span, what, 1.0), _num(b, "softening", span, what, 0.0))
+    if name == "nbody":
+        return K.NBodyGravity(_num(b, "G", span, what, 1.0), _num(b, "softening", span, what, 0.0))
+    damping = _num(b, "damping", span, what, 0.0)
+    if name == "repel":
+        return K.PairRepulsion(_num(b, "radius", span, what), _num(b, "strength", span, what),
+                               damping)
+    if name == "connect":
+        return ConnectSprings(_num(b, "radius", span, what), _num(b, "k", span, what), damping,
+                              span)
+    return _id_springs(b, span, what, damping)
+
+
+def _ids(v: Value, span: SourceSpan, what: str) -> np.ndarray:
+    """Particle ids: one whole number ≥ 0 or a list of them."""
+    arr = np.atleast_1d(np.asarray(v, dtype=float)) if isinstance(v, (int, float, np.ndarray)) \
+        and not isinstance(v, bool) else None
+    if arr is None or arr.ndim != 1 or arr.size == 0 or not np.all(np.isfinite(arr)) \
+            or np.any(arr < 0) or np.any(arr != np.round(arr)):
+        raise EvalError(f"{what} must be a particle id (a whole number ≥ 0, ids count from 0 "
+                        f"in birth order) or a list of them, got {describe(v)}", span)
+    return arr.astype(np.int64)
+
+
+def _id_springs(b: dict[str, Value], span: SourceSpan, what: str, damping: float) -> IdSprings:
+    """``force spring a b k [rest]``: one spring, or one per element of equal-length lists."""
+    for key in ("a", "b", "k"):
+        if key not in b:
+            raise EvalError(f"{what} needs '{key}': force spring(a: 0, b: 1, k: 20, rest: 0.5)",
+                            span)
+    a, bb = _ids(b["a"], span, f"{what} a"), _ids(b["b"], span, f"{what} b")
+    if a.size != bb.size and 1 not in (a.size, bb.size):
+        raise EvalError(f"{what}: a has {a.size} ids and b has {bb.size}; give lists of the "
+                        "same length (or one id on either side)", span)
+    a, bb = np.broadcast_arrays(a, bb)
+    if np.any(a == bb):
+        raise EvalError(f"{what}: a spring joins two different particles (id "
+                        f"{int(a[a == bb][0])} is on both ends)", span)
+    rest = _num(b, "rest", span, what, math.nan)
+    if not math.isnan(rest) and rest < 0:
+        raise EvalError(f"{what} rest must be ≥ 0, got {rest:g}", span)
+    k = _num(b, "k", span, what)
+    if k < 0 or damping < 0:
+        raise EvalError(f"{what}: k and damping must be ≥ 0", span)
+    n = a.size
+    return IdSprings(np.stack([a, bb], axis=1), np.full(n, k), np.full(n, rest),
+                     np.full(n, damping), span)
+
+
+@dataclass
+class IdSprings:
+    """Hooke springs between particles named by id (ids count from 0 in birth order).
+
+    A spring acts while both of its particles are alive.  A rest length of NaN is taken from
+    the particles' distance at the first step both are alive."""
+
+    pairs: np.ndarray          # (S, 2) ids
+    k: np.ndarray
+    rest: np.ndarray
+    damping: np.ndarray
+    span: SourceSpan | None = None
+
+    def fresh(self) -> IdSprings:
+        """A copy with the rest lengths still to be measured unset again (for a re-run)."""
+        return dataclasses.replace(self, rest=self.rest.copy())
+
+    def largest_id(self) -> int:
+        return int(self.pairs.max()) if self.pairs.size else -1
+
+    def bind(self, ids: np.ndarray, x: np.ndarray) -> K.Springs:
+        """The kernel springs between the alive particles (``ids`` sorted, rows of ``x``)."""
+        if ids.size == 0 or self.pairs.size == 0:
+            return K.Springs(np.zeros((0, 2), np.int64), np.zeros(0), np.zeros(0), np.zeros(0))
+        pos = np.searchsorted(ids, self.pairs).clip(0, ids.size - 1)
+        alive = np.all(ids[pos] == self.pairs, axis=1)
+        unset = alive & np.isnan(self.rest)
+        if np.any(unset):
+            d = x[pos[unset, 1]] - x[pos[unset, 0]]
+            self.rest[unset] = np.sqrt(np.einsum("ij,ij->i", d, d))
+        return K.Springs(pos[alive], self.k[alive], self.rest[alive], self.damping[alive])
+
+
+@dataclass
+class ConnectSprings:
+    """``force connect(radius, k, damping)``: a spring between every two particles closer than
+    ``radius`` at the first step (a soft body or a net), each at its length then."""
+
+    radius: float
+    k: float
+    damping: float
+    span: SourceSpan | None = None
+    springs: IdSprings | None = None
+
+    def __post_init__(self) -> None:
+        if self.radius <= 0 or self.k < 0 or self.damping < 0:
+            raise EvalError("force connect: radius must be > 0, k and damping ≥ 0", self.span)
+
+    def fresh(self) -> ConnectSprings:
+        return dataclasses.replace(self, springs=None)
+
+    def largest_id(self) -> int:
+        return -1
+
+    def bind(self, ids: np.ndarray, x: np.ndarray) -> K.Springs:
+        if self.springs is None:
+            try:
+                rows = K.neighbour_pairs(x, self.radius, max_pairs=MAX_CONNECT) \
+                    if x.shape[0] >= 2 else np.zeros((0, 2), np.int64)
+            except ValueError as err:
+                raise EvalError(f"force connect: {err}", self.span,
+                                hint="use a smaller radius") from None
+            n = rows.shape[0]
+            d = x[rows[:, 1]] - x[rows[:, 0]]
+            self.springs = IdSprings(ids[rows], np.full(n, self.k),
+                                     np.sqrt(np.einsum("ij,ij->i", d, d)),
+                                     np.full(n, self.damping), self.span)
+        return self.springs.bind(ids, x)
+
+
+BOUND_FORCES = (IdSprings, ConnectSprings)
 
 
 @dataclass
@@ -608,6 +731,8 @@ def _collide_shape(p: Props, ent: Entry) -> tuple[str, dict[str, Value], SourceS
         raise EvalError("collide needs a shape: collide plane([0, 1, 0], 0)", ent.span)
     v = style_value(p, ent.args[0], ("plane", "sphere", "self"))
     span = ent.args[0].span
+    if isinstance(v, (DeclRef, DeclInstance)):
+        return "terrain", {"object": v}, span
     if isinstance(v, Symbol):
         v = CallValue(v.name, (), {}, span)
     params = {"plane": ("normal", "offset"), "sphere": ("center", "radius", "inside"),
@@ -615,12 +740,28 @@ def _collide_shape(p: Props, ent: Entry) -> tuple[str, dict[str, Value], SourceS
     if not isinstance(v, CallValue) or v.name not in params:
         shown = v.name if isinstance(v, CallValue) else describe(v)
         raise EvalError(f"cannot collide with {shown}", span,
-                        hint="colliders: plane(normal, offset), sphere(center, radius), self")
+                        hint="colliders: plane(normal, offset), sphere(center, radius), self, "
+                             "or a terrain's name")
     return v.name, _bind_call(v.name, params[v.name], list(v.args), list(v.kwargs.items()),
                               span), span
 
 
-def read_colliders(p: Props, ents: list[Entry], default_radius: float) -> Colliders:
+def _terrain_collider(ctx: GenContext, v: Value, span: SourceSpan, restitution: float,
+                      friction: float, kill: bool) -> HeightfieldCollider:
+    """``collide hills``: the heightfield of a terrain declaration, in its own frame."""
+    if isinstance(v, DeclRef):
+        v = v.call_value([], {}, span)
+    name = ctx.ev.build(v, span)
+    sampler = ctx.ev.built[name].extra.get("sampler")
+    if not isinstance(sampler, TerrainSampler):
+        raise EvalError(f"cannot collide with '{name}': only terrains (and planes, spheres and "
+                        "the particles themselves) are colliders", span)
+    return HeightfieldCollider.from_sampler(sampler, restitution=restitution, friction=friction,
+                                            kill=kill)
+
+
+def read_colliders(ctx: GenContext, p: Props, ents: list[Entry], default_radius: float
+                   ) -> Colliders:
     out = Colliders([])
     for ent in ents:
         if ent.key != "collide":
@@ -641,7 +782,9 @@ def read_colliders(p: Props, ents: list[Entry], default_radius: float) -> Collid
             raise EvalError("'radius' belongs to collide self (the particles' radius)",
                             body.item("radius").span)
         try:
-            if name == "plane":
+            if name == "terrain":
+                out.static.append(_terrain_collider(ctx, b["object"], span, e, fr, kill))
+            elif name == "plane":
                 out.static.append(K.PlaneCollider(_vec(b, "normal", span, "plane",
                                                        (0.0, 1.0, 0.0)),
                                                   _num(b, "offset", span, "plane", 0.0), e, fr,
@@ -705,6 +848,7 @@ class SimSpec:
     integrator: K.Integrator
     steps: int
     h: float
+    pins: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))  # ids
     trail_stride: int = 0                   # record every k-th step for trails (0: no trails)
     trail_samples: int = 0
     span: SourceSpan | None = None
@@ -771,6 +915,15 @@ class Simulation:
                                 f"particles, more than the limit of {max_particles:,}",
                                 spec.span, hint="lower the rates, counts or duration, or raise "
                                                 "the limit with --max-particles N")
+        self.forces = [f.fresh() if isinstance(f, BOUND_FORCES) else f for f in spec.forces]
+        if spec.pins.size and spec.pins[-1] >= predicted:
+            raise EvalError(f"pin: particle {int(spec.pins[-1])} is never born (this system "
+                            f"makes at most {predicted:,.0f} particles)", spec.span)
+        for f in self.forces:
+            if isinstance(f, IdSprings) and f.largest_id() >= predicted:
+                raise EvalError(f"force spring: particle {f.largest_id()} is never born (this "
+                                f"system makes at most {predicted:,.0f} particles; ids count "
+                                "from 0 in birth order)", f.span)
         self.pool = _Pool()
         self.work = K.Workspace()
         self.history: deque[tuple[float, np.ndarray, np.ndarray]] = deque(
@@ -817,25 +970,39 @@ class Simulation:
         mass = ks.mass(n, rng) if ks.mass is not None else np.ones(n)
         self.pool.add(pos, np.ascontiguousarray(vel), np.array(mass), np.array(life), k, t)
 
+    def _integrate(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray,
+                                            np.ndarray | None]:
+        """One step of the live particles: new positions and velocities, who hit a kill
+        collider, and which are pinned (None: none)."""
+        pool, spec = self.pool, self.spec
+        forces = [f.bind(pool.ids, pool.x) if isinstance(f, BOUND_FORCES) else f
+                  for f in self.forces]
+        held = np.isin(pool.ids, spec.pins, assume_unique=True) if spec.pins.size else None
+        fieldf = K.ForceField(forces, pool.m, held)
+        x1, v1 = K.advance(spec.integrator, fieldf, t, pool.x, pool.v, spec.h, work=self.work)
+        x1, v1 = x1.copy(), v1.copy()
+        killed = K.resolve_collisions(spec.colliders.static, pool.x, pool.v, x1, v1, spec.h)
+        if spec.colliders.self_radius is not None:
+            r = spec.colliders.self_radius
+            v1 = K.collide_particles(x1, v1, pool.m, r, spec.colliders.self_restitution,
+                                     pairs=_candidate_pairs(x1, 2.0 * r))
+        return x1, v1, killed, held
+
     def _advance(self, t: float) -> None:
         pool, spec = self.pool, self.spec
         if pool.x.shape[0] == 0:
             return
         try:
-            fieldf = K.ForceField(spec.forces, pool.m)
-            x1, v1 = K.advance(spec.integrator, fieldf, t, pool.x, pool.v, spec.h, work=self.work)
-            x1, v1 = x1.copy(), v1.copy()
-            killed = K.resolve_collisions(spec.colliders.static, pool.x, pool.v, x1, v1, spec.h)
-            if spec.colliders.self_radius is not None:
-                r = spec.colliders.self_radius
-                v1 = K.collide_particles(x1, v1, pool.m, r, spec.colliders.self_restitution,
-                                         pairs=_candidate_pairs(x1, 2.0 * r))
+            with np.errstate(over="ignore", invalid="ignore"):   # divergence is checked below
+                x1, v1, killed, held = self._integrate(t)
         except ValueError as err:
             raise EvalError(f"particles '{spec.name}' at t = {t:.4g} s: {err}", spec.span) from None
         if not (np.all(np.isfinite(x1)) and np.all(np.isfinite(v1))):
             raise EvalError(f"particles '{spec.name}': the simulation diverged at t = {t:.4g} s",
                             spec.span, hint="use a smaller dt or another integrator (rk4, "
                                             "implicit)")
+        if held is not None:               # exact already; collisions must not move them
+            x1[held], v1[held] = pool.x[held], 0.0
         pool.x, pool.v = x1, v1
         pool.steps = pool.steps + 1
         pool.age = pool.steps * spec.h
@@ -1366,12 +1533,12 @@ def read_particles(ctx: GenContext) -> tuple[SimSpec, list[RenderSpec], ColourBy
     sphere_r = next((r.params["radius"] for r in renders if r.kind == "spheres"), 0.02)
     force_rng, _ = ctx.rng.spawn(2)
     forces = read_forces(p, ents, force_rng)
-    colliders = read_colliders(p, ents, sphere_r)
+    colliders = read_colliders(ctx, p, ents, sphere_r)
     integrator = K.Integrator(p.sym("integrator", "rk4", _INTEGRATORS))
     steps, h, _ = _steps(p, f"particles '{ctx.decl.name}'", 1.0 / 240.0, 1.0,
                          ctx.decl.name_span)
     spec = SimSpec(ctx.decl.name, kinds, forces, colliders, integrator, steps, h,
-                   span=ctx.decl.name_span)
+                   pins=_particle_pins(p, ents), span=ctx.decl.name_span)
     trails = [r for r in renders if r.kind == "trails"]
     if trails:
         length = max(r.params["length"] for r in trails)
@@ -1380,6 +1547,18 @@ def read_particles(ctx: GenContext) -> tuple[SimSpec, list[RenderSpec], ColourBy
         spec.trail_stride = max(1, math.ceil(window / segments))
         spec.trail_samples = window // spec.trail_stride + 1
     return spec, renders, _colour_by(p, ents), ents
+
+
+def _particle_pins(p: Props, ents: list[Entry]) -> np.ndarray:
+    """``pin 0`` / ``pin [0, 7]``: particle ids that stay where they were born."""
+    out = [np.zeros(0, dtype=np.int64)]
+    for ent in ents:
+        if ent.key != "pin":
+            continue
+        if len(ent.args) != 1 or ent.block is not None:
+            raise EvalError("pin takes particle ids: pin 0 or pin [0, 7]", ent.span)
+        out.append(_ids(p.value(ent.args[0]), ent.args[0].span, "pin"))
+    return np.unique(np.concatenate(out))
 
 
 def _bbox(points: list[np.ndarray]) -> list[list[float]]:

@@ -57,7 +57,7 @@ EMITTER: Schema = {k: None for k in ("rate", "count", "lifetime", "velocity", "s
 EMITTER["spawn"] = EMITTER          # sub-emitters nest: spawn on death { … spawn … }
 COLLIDE: Schema = {"restitution": None, "friction": None, "kill": None, "radius": None}
 PARTICLES: Schema = {k: None for k in _FORCES + ["render", "spawn", "emitter", "speed", "radius",
-                                                 "color_by", "height"]}
+                                                 "damping", "pin", "color_by", "height"]}
 PARTICLES["emitter"] = EMITTER
 PARTICLES["collide"] = COLLIDE
 PARTICLES["spawn"] = EMITTER

@@ -569,17 +569,11 @@ class BlockJacobian:
     dfdv: FloatArray | None
 
 
-def _block_indices(rows: IntArray, cols: IntArray) -> tuple[IntArray, IntArray]:
-    comp = np.arange(3)
-    r = (3 * rows)[:, None, None] + comp[None, :, None]
-    c = (3 * cols)[:, None, None] + comp[None, None, :]
-    return np.broadcast_to(r, (rows.size, 3, 3)).reshape(-1), np.broadcast_to(c, (rows.size, 3, 3)).reshape(
-        -1
-    )
+def assemble_implicit(blocks: Sequence[BlockJacobian], masses: FloatArray, h: float) -> sp.bsr_matrix:
+    """Baraff–Witkin system matrix ``M - h dF/dv - h² dF/dx`` as ``(3N, 3N)`` BSR (3×3 blocks).
 
-
-def assemble_implicit(blocks: Sequence[BlockJacobian], masses: FloatArray, h: float) -> sp.csr_matrix:
-    """Baraff–Witkin system matrix ``M - h dF/dv - h² dF/dx`` as ``(3N, 3N)`` CSR.
+    Blocks at the same (row, col) are summed: they are sorted by one key and reduced, so the
+    matrix is built without a COO round trip over nine scalar entries per block.
 
     Parameters
     ----------
@@ -587,22 +581,27 @@ def assemble_implicit(blocks: Sequence[BlockJacobian], masses: FloatArray, h: fl
     masses : ``(N,)`` particle masses.
     h : time step.
     """
-    n3 = 3 * masses.size
-    rows = [np.arange(n3)]
-    cols = [np.arange(n3)]
-    vals = [np.repeat(masses, 3)]
+    n = masses.size
+    diag = np.arange(n, dtype=np.int64)
+    rows = [diag] + [blk.rows for blk in blocks]
+    cols = [diag] + [blk.cols for blk in blocks]
+    vals = [masses[:, None, None] * np.eye(3)[None]]
     for blk in blocks:
-        r, c = _block_indices(blk.rows, blk.cols)
         val = np.zeros((blk.rows.size, 3, 3))
         if blk.dfdv is not None:
             val -= h * blk.dfdv
         if blk.dfdx is not None:
             val -= h * h * blk.dfdx
-        rows.append(r)
-        cols.append(c)
-        vals.append(val.reshape(-1))
-    coo = sp.coo_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(n3, n3))
-    return coo.tocsr()
+        vals.append(val)
+    r, c = np.concatenate(rows), np.concatenate(cols)
+    key = r * n + c
+    order = np.argsort(key, kind="stable")
+    key = key[order]
+    first = np.flatnonzero(np.concatenate([[True], key[1:] != key[:-1]]))
+    data = np.add.reduceat(np.concatenate(vals)[order], first, axis=0)
+    ukey = key[first]
+    indptr = np.searchsorted(ukey // n, np.arange(n + 1), side="left")
+    return sp.bsr_matrix((data, ukey % n, indptr), shape=(3 * n, 3 * n))
 
 
 def block_matvec(blocks: Sequence[BlockJacobian], which: str, vec: FloatArray) -> FloatArray:
@@ -1140,6 +1139,42 @@ def springs(
 
 
 @dataclass(frozen=True, slots=True)
+class PairRepulsion:
+    """A spatially local pair force: particles closer than ``radius`` push apart.
+
+    Each close pair acts as a compressed spring of rest length ``radius``:
+    ``F_i = -(k (R - l) - c (v_j - v_i) · d̂) d̂`` for ``l < R``, zero beyond, with the pairs found
+    on a uniform grid (:func:`neighbour_pairs`) at every evaluation.  The force is continuous at
+    ``l = R`` and conserves momentum.
+    """
+
+    radius: float
+    strength: float
+    damping: float = 0.0
+    max_pairs: int = 50_000_000
+
+    def __post_init__(self) -> None:
+        positive("repel radius", self.radius)
+        nonneg("repel strength", self.strength)
+        nonneg("repel damping", self.damping)
+
+    def _springs(self, x: FloatArray) -> Springs:
+        pairs = (neighbour_pairs(x, self.radius, max_pairs=self.max_pairs) if x.shape[0] >= 2
+                 else np.zeros((0, 2), dtype=np.int64))
+        n = pairs.shape[0]
+        return Springs(pairs, np.full(n, self.strength), np.full(n, self.radius),
+                       np.full(n, self.damping))
+
+    def accumulate(
+        self, t: float, x: FloatArray, v: FloatArray, mass: FloatArray, inv_mass: FloatArray, out: FloatArray
+    ) -> None:
+        self._springs(x).accumulate(t, x, v, mass, inv_mass, out)
+
+    def jacobian(self, t: float, x: FloatArray, v: FloatArray, mass: FloatArray) -> list[BlockJacobian]:
+        return self._springs(x).jacobian(t, x, v, mass)
+
+
+@dataclass(frozen=True, slots=True)
 class NBodyGravity:
     """Mutual gravity of all pairs: ``F_i = sum_j G m_i m_j (x_j - x_i) / (r² + eps²)^{3/2}``.
 
@@ -1213,12 +1248,21 @@ class ForceField:
     ----------
     forces : the forces.
     masses : ``(N,)`` positive masses.
+    fixed : ``(N,)`` bool, pinned particles: their acceleration is zero and the Jacobian blocks
+        that touch them are dropped, so an implicit step leaves them exactly at rest.
     """
 
-    def __init__(self, forces: Sequence[Force], masses: npt.ArrayLike) -> None:
+    def __init__(
+        self, forces: Sequence[Force], masses: npt.ArrayLike, fixed: BoolArray | None = None
+    ) -> None:
         m = np.asarray(masses, dtype=np.float64).reshape(-1)
         if not np.all(np.isfinite(m)) or np.any(m <= 0.0):
             raise ValueError("particle masses must be finite and > 0")
+        if fixed is not None and (fixed.shape != m.shape or not np.any(fixed)):
+            if fixed.shape != m.shape:
+                raise ValueError(f"{fixed.size} pin flags for {m.size} particles")
+            fixed = None
+        self.fixed: BoolArray | None = fixed
         self.masses: FloatArray = m
         self.inv_mass: FloatArray = 1.0 / m
         self.forces: tuple[Force, ...] = tuple(forces)
@@ -1250,6 +1294,8 @@ class ForceField:
                 _add_rows(out, self._c0)
         for f in self._others:
             f.accumulate(t, x, v, self.masses, self.inv_mass, out)
+        if self.fixed is not None:
+            out[self.fixed] = 0.0
         return out
 
     def __call__(self, t: float, x: FloatArray, v: FloatArray) -> FloatArray:
@@ -1264,7 +1310,15 @@ class ForceField:
         blocks: list[BlockJacobian] = []
         for f in self.forces:
             blocks.extend(f.jacobian(t, x, v, self.masses))
-        return blocks
+        if self.fixed is None:
+            return blocks
+        free = []
+        for b in blocks:
+            keep = ~(self.fixed[b.rows] | self.fixed[b.cols])
+            free.append(BlockJacobian(b.rows[keep], b.cols[keep],
+                                      None if b.dfdx is None else b.dfdx[keep],
+                                      None if b.dfdv is None else b.dfdv[keep]))
+        return free
 
 
 # --------------------------------------------------------------------------------------------
@@ -1694,14 +1748,14 @@ class _Impacts:
         return True
 
     def rest_on(self, col: AnyCollider) -> None:
-        """Resting contact for what is still inside: project out, drop the inward velocity."""
+        """Resting contact for what is still inside: project out, drop the inward velocity,
+        and slow the sliding by Coulomb friction (``friction`` times the removed normal
+        speed)."""
         sel = np.flatnonzero((col.distance(self.xe) < 0.0) & ~self.dead)
         if sel.size == 0:
             return
         self.xe[sel] = col.project(self.xe[sel])
-        n = col.normal_at(self.xe[sel])
-        vn = np.einsum("ij,ij->i", self.ve[sel], n)
-        self.ve[sel] -= np.minimum(vn, 0.0)[:, None] * n
+        self.ve[sel] = _respond(self.ve[sel], col.normal_at(self.xe[sel]), 0.0, col.friction)
 
 
 # --------------------------------------------------------------------------------------------

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import struct
 from dataclasses import dataclass, field
 from typing import Callable
@@ -168,6 +169,7 @@ class _Ctx:
     default: str
     decl_textured: dict[str, bool] = field(default_factory=dict)
     empty_decls: set[str] = field(default_factory=set)
+    inline: dict[str, _Body | None] = field(default_factory=dict)   # single-use, written in place
     owners: list[str] = field(default_factory=list)
 
 
@@ -383,15 +385,17 @@ def emit_cone_batch(s: ir.ConeBatch, ctx: _Ctx, material: str | None) -> _Body |
         return None
     a, b, r0, r1, mi = a[keep], b[keep], r0[keep], r1[keep], mi[keep]
     plan = _cone_plan(a, b, r0, r1, mi, s.joints)
+    starts, ends = _snap(plan.starts, plan.tol), _snap(plan.ends, plan.tol)
+    r_start, r_end = _round_sig(plan.r_start), _round_sig(plan.r_end)
+    joint_at, joint_r = _snap(plan.joint_at, plan.tol), _round_sig(plan.joint_r)
     parts = []
     for k, name in enumerate(s.materials):
         sel = plan.material == k
-        text, count = _cone_rows(plan.starts[sel], plan.ends[sel], plan.r_start[sel],
-                                 plan.r_end[sel], plan.tol)
+        text, count = _cone_rows(starts[sel], ends[sel], r_start[sel], r_end[sel], plan.tol)
         jsel = plan.joint_material == k
         if np.any(jsel):
             spheres = _fill("sphere{<#,#,#>,#}", np.concatenate(
-                [plan.joint_at[jsel], plan.joint_r[jsel, None]], axis=1))
+                [joint_at[jsel], joint_r[jsel, None]], axis=1))
             text = f"{text}\n{spheres}" if count else spheres
             count += int(np.count_nonzero(jsel))
         parts.append(_group_part(text, count, _texture(ctx, name) if name else None))
@@ -534,6 +538,22 @@ def _cone_plan(a: np.ndarray, b: np.ndarray, r0: np.ndarray, r1: np.ndarray, mi:
     return _ConePlan(starts, ends, r_start, r_end, material, a[j], r0[j], mi[j], tol)
 
 
+def _snap(pts: np.ndarray, tol: float) -> np.ndarray:
+    """Points rounded to a decimal grid at most ``tol / 20`` fine, so that the written
+    numbers are short (POV-Ray's parse time grows with the characters it reads)."""
+    if tol <= 0:
+        return pts
+    q = 10.0 ** math.floor(math.log10(tol / 20.0))
+    return np.round(pts / q) * q
+
+
+def _round_sig(r: np.ndarray, digits: int = 5) -> np.ndarray:
+    """Radii rounded to ``digits`` significant digits (zeros stay zero)."""
+    mag = np.where(r > 0, r, 1.0)
+    q = 10.0 ** (np.floor(np.log10(mag)) - (digits - 1))
+    return np.where(r > 0, np.round(r / q) * q, 0.0)
+
+
 def _cone_rows(a: np.ndarray, b: np.ndarray, r0: np.ndarray, r1: np.ndarray,
                tol: float) -> tuple[str, int]:
     """Segments as ``cylinder`` (of the mean radius) where the radii differ by at most
@@ -587,9 +607,14 @@ def _decl(ctx: _Ctx, name: str) -> str | None:
 
 
 def emit_ref(s: ir.Ref, ctx: _Ctx, material: str | None) -> _Body | None:
-    """A use of a declared shape: ``object { D_name }``."""
+    """A use of a declared shape: ``object { D_name }`` (or the shape itself, when it is
+    used only here and large: see :func:`_declarations`)."""
     d = _decl(ctx, s.name)
-    return None if d is None else _Body("object", d, ctx.decl_textured[s.name])
+    if d is None:
+        return None
+    if s.name in ctx.inline:
+        return ctx.inline[s.name]
+    return _Body("object", d, ctx.decl_textured[s.name])
 
 
 def emit_instance_batch(s: ir.InstanceBatch, ctx: _Ctx, material: str | None) -> _Body | None:
@@ -780,15 +805,60 @@ def _materials(scene: ir.Scene, ctx: _Ctx) -> list[str]:
     return out
 
 
+INLINE_MIN = 2000   # primitives from which a single-use declaration is written in place
+
+
+def _uses(scene: ir.Scene) -> dict[str, int]:
+    """How often each declaration is used (a Ref once, an InstanceBatch once per instance)."""
+    counts: dict[str, int] = {}
+
+    def walk(shape: ir.Shape) -> None:
+        if isinstance(shape, ir.Placed):
+            walk(shape.shape)
+        elif isinstance(shape, (ir.Group, ir.Csg)):
+            for c in shape.children:
+                walk(c)
+        elif isinstance(shape, ir.Ref):
+            counts[shape.name] = counts.get(shape.name, 0) + 1
+        elif isinstance(shape, ir.InstanceBatch):
+            counts[shape.ref] = counts.get(shape.ref, 0) + max(len(shape.transforms), 2)
+
+    for p in scene.objects:
+        walk(p)
+    for p in scene.declarations.values():
+        walk(p)
+    return counts
+
+
+def _primitives(shape: ir.Shape) -> int:
+    """Primitives POV-Ray would copy with a declared object (meshes are shared, not copied)."""
+    if isinstance(shape, ir.Placed):
+        return _primitives(shape.shape)
+    if isinstance(shape, (ir.Group, ir.Csg)):
+        return sum(_primitives(c) for c in shape.children)
+    if isinstance(shape, ir.ConeBatch):
+        return 2 * len(shape.starts) if shape.joints else len(shape.starts)
+    if isinstance(shape, ir.SphereBatch):
+        return len(shape.centers)
+    return 0 if isinstance(shape, (ir.Mesh, ir.Ref, ir.InstanceBatch)) else 1
+
+
 def _declarations(scene: ir.Scene, ctx: _Ctx) -> list[str]:
+    """``#declare`` every declaration, except a large one used exactly once: POV-Ray copies a
+    declared union of primitives on every use, which for a 100 000-cone tree costs a fifth of
+    its parse time, so that one is written where it is used (as ``object { … }``)."""
+    uses = _uses(scene)
     out = []
     for name, placed in scene.declarations.items():
         done = _placed(placed, ctx, None, top=False)
         if done is None:
             ctx.empty_decls.add(name)
             continue
-        out.append(f"#declare {ctx.decls[name]} = {done[0]};")
         ctx.decl_textured[name] = done[1]
+        if uses.get(name, 0) == 1 and _primitives(placed) >= INLINE_MIN:
+            ctx.inline[name] = _Body("object", done[0], done[1])
+            continue
+        out.append(f"#declare {ctx.decls[name]} = {done[0]};")
     return out
 
 

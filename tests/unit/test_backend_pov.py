@@ -507,3 +507,32 @@ def test_a_segment_shorter_than_the_point_grid_does_not_continue_itself() -> Non
     ends = [[50 + tiny, 0, 0], [50 + 2 * tiny, 0, 0], [50, 0, 0]]
     text = emit_pov(scene(ir.Placed(cones(starts, ends, [0.1] * 3, [0.1] * 3))))
     assert 1 <= text.count("cylinder{") <= 3
+
+
+def _random_walk(n: int, seed: int = 3) -> ir.ConeBatch:
+    pts = np.cumsum(np.random.default_rng(seed).normal(size=(n + 1, 3)), axis=0)
+    r = np.linspace(0.3, 0.01, n + 1)
+    return ir.ConeBatch(pts[:-1], pts[1:], r[:-1], r[1:], np.zeros(n, np.int32), ("red",))
+
+
+@pytest.mark.parametrize("uses", [1, 2])
+def test_a_large_declaration_used_once_is_written_in_place(uses: int) -> None:
+    """POV-Ray copies a declared union on use: a large one used once is not declared."""
+    from procc.backends.pov import INLINE_MIN
+    big = ir.Placed(_random_walk(INLINE_MIN), material="red")
+    small = ir.Placed(_random_walk(10), material="red")
+    objects = [ir.Placed(ir.Ref("big"))] * uses + [ir.Placed(ir.Ref("small"))]
+    text = emit_pov(scene(*objects, declarations={"big": big, "small": small}))
+    assert ("#declare D_big" in text) == (uses == 2)
+    assert "#declare D_small" in text
+    assert text.count("cylinder{") + text.count("cone{") == INLINE_MIN + 10
+
+
+def test_batch_coordinates_are_written_short_but_within_the_tolerance() -> None:
+    batch = _random_walk(500)
+    text = emit_pov(scene(ir.Placed(batch)))
+    rows = re.findall(r"(?:cylinder|cone)\{<([^>]*)>", text)
+    starts = np.array([[float(c) for c in row.split(",")] for row in rows])
+    ext = np.linalg.norm(np.ptp(np.concatenate([batch.starts, batch.ends]), axis=0))
+    assert np.abs(starts - batch.starts[: len(starts)]).max() <= 2e-4 * ext / 20
+    assert max(len(c) for row in rows for c in row.split(",")) <= 8

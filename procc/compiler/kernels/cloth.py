@@ -7,6 +7,12 @@ is column ``i`` (``0 .. nx-1``) of row ``j`` (``0 .. ny-1``), at
 the x–y plane with its triangle normals (``u × v``) pointing to ``-z``, towards the default
 camera.  Arrays over vertices are ``(ny, nx, ...)``; flattened, vertex ``(i, j)`` is
 ``j · nx + i``.  Pins are ``(i, j)`` pairs, as ``pin [[0, 0], [39, 0]]`` in a ``.proc`` file.
+
+Mesh convention: a cloth may instead have any triangle mesh as its rest shape
+(``ClothSpec.mesh_vertices`` ``(V, 3)`` and ``mesh_faces`` ``(F, 3)``, springs from
+:func:`mesh_springs`).  It starts at its vertices as given and is treated as a grid of one row
+(``nx = V``, ``ny = 1``), so arrays over vertices are ``(1, V, ...)`` and flattened vertex ``k`` is
+mesh vertex ``k``; it is pinned by vertex index (``pin_vertices``).
 """
 
 from __future__ import annotations
@@ -21,6 +27,8 @@ import numpy as np
 import numpy.typing as npt
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
+from scipy.sparse.csgraph import connected_components
+from scipy.spatial import cKDTree
 
 from procc.compiler.kernels._checks import nonneg, positive, unit3, vec3
 
@@ -171,12 +179,23 @@ class ClothSpec:
     xpbd_iterations : constraint iterations per sub-step for ``xpbd``.
     cg_rtol, cg_maxiter : tolerance and iteration cap of the conjugate-gradient solve.
     initial_positions : ``(ny, nx, 3)`` starting positions instead of the flat grid (rest
-        lengths still come from ``spacing``).
-    max_vertices : limit on ``nx · ny``.
+        lengths still come from ``spacing``); for a mesh ``(1, V, 3)`` or ``(V, 3)`` starting
+        positions instead of the mesh vertices (rest lengths still come from the mesh).
+    max_vertices : limit on ``nx · ny`` (on ``V`` for a mesh).
+    mesh_vertices, mesh_faces : ``(V, 3)`` float and ``(F, 3)`` int: a triangle mesh as the rest
+        shape instead of the grid (both or neither).  The cloth starts at the vertices as given
+        (``origin``, ``u_axis``, ``v_axis`` and ``spacing`` are ignored, ``nx`` and ``ny`` must be
+        left at 0 or be ``V`` and 1), keeps the faces and their winding, and gets its springs
+        from :func:`mesh_springs`; ``mass`` is then a scalar or ``(V,)``, and every array over
+        vertices is ``(1, V, ...)``.  Weld duplicated seam vertices first
+        (:func:`dedupe_vertices`), or the cloth comes apart along its seams.
+    pin_vertices : flattened vertex indices held fixed (mesh vertex indices for a mesh; ``j · nx
+        + i`` on a grid), in addition to ``pins``.  A mesh takes only these: ``pins`` must be
+        empty.
     """
 
-    nx: int
-    ny: int
+    nx: int = 0
+    ny: int = 0
     spacing: float = 0.05
     origin: tuple[float, float, float] = (0.0, 0.0, 0.0)
     u_axis: tuple[float, float, float] = (1.0, 0.0, 0.0)
@@ -204,6 +223,9 @@ class ClothSpec:
     cg_maxiter: int | None = None
     initial_positions: FloatArray | None = None
     max_vertices: int = 1_000_000
+    mesh_vertices: FloatArray | None = None
+    mesh_faces: IntArray | None = None
+    pin_vertices: tuple[int, ...] = ()
 
 
 @dataclass(frozen=True, slots=True, eq=False)
@@ -212,9 +234,10 @@ class ClothResult:
 
     Attributes
     ----------
-    positions, velocities, normals : ``(ny, nx, 3)`` (normals are unit, area-weighted).
+    positions, velocities, normals : ``(ny, nx, 3)``, ``(1, V, 3)`` for a mesh (normals are
+        unit, area-weighted).
     faces : ``(2 (nx-1)(ny-1), 3)`` int32 triangles over flattened vertices, wound so that
-        their normals follow ``u × v``.
+        their normals follow ``u × v``; for a mesh, its ``(F, 3)`` faces as given.
     max_stretch : ``(steps,)`` largest structural strain after each step.
     cg_iterations : ``(steps,)`` CG iterations per step (0 for other integrators).
     time : simulated time.
@@ -246,7 +269,7 @@ def grid_faces(nx: int, ny: int) -> npt.NDArray[np.int32]:
 
 @dataclass(frozen=True, slots=True, eq=False)
 class SpringSet:
-    """The springs of a grid, grouped into matchings (no two springs of a group share a vertex).
+    """The springs of a grid or mesh, grouped into matchings (no two springs of a group share a vertex).
 
     Attributes
     ----------
@@ -316,6 +339,280 @@ def grid_springs(nx: int, ny: int, spacing: float, structural: float, shear: flo
 
 
 # --------------------------------------------------------------------------------------------
+# mesh topology
+# --------------------------------------------------------------------------------------------
+
+
+def _mesh_arrays(
+    vertices: npt.ArrayLike, faces: npt.ArrayLike, max_vertices: int | None = None
+) -> tuple[FloatArray, IntArray]:
+    """Validated ``(V, 3)`` float64 vertices and ``(F, 3)`` int64 faces of a triangle mesh."""
+    verts = np.asarray(vertices, dtype=np.float64)
+    if verts.ndim != 2 or verts.shape[1] != 3:
+        raise ValueError(f"cloth mesh vertices must be a (V, 3) array, got shape {verts.shape}")
+    nv = verts.shape[0]
+    if nv < 3:
+        raise ValueError(f"a cloth mesh needs at least 3 vertices, got {nv}")
+    if max_vertices is not None and nv > max_vertices:
+        raise ValueError(f"cloth mesh has {nv} vertices, more than max_vertices={max_vertices}")
+    if not np.all(np.isfinite(verts)):
+        bad = int(np.flatnonzero(~np.all(np.isfinite(verts), axis=1))[0])
+        raise ValueError(f"cloth mesh vertex {bad} is not finite: {verts[bad].tolist()}")
+    raw = np.asarray(faces)
+    if raw.ndim != 2 or raw.shape[1] != 3 or raw.shape[0] < 1:
+        raise ValueError(
+            f"cloth mesh faces must be a non-empty (F, 3) array of vertex indices, got shape {raw.shape}"
+        )
+    if raw.dtype.kind not in "iu":
+        as_float = np.asarray(raw, dtype=np.float64) if raw.dtype.kind == "f" else None
+        if as_float is None or not np.all(np.isfinite(as_float)) or np.any(as_float != np.round(as_float)):
+            raise ValueError("cloth mesh faces must hold integer vertex indices")
+        raw = as_float
+    tri = raw.astype(np.int64)
+    out = np.flatnonzero(np.any((tri < 0) | (tri >= nv), axis=1))
+    if out.size:
+        f = int(out[0])
+        raise ValueError(f"cloth mesh face {f} {tri[f].tolist()} refers to a vertex outside 0..{nv - 1}")
+    degenerate = np.flatnonzero((tri[:, 0] == tri[:, 1]) | (tri[:, 1] == tri[:, 2]) | (tri[:, 2] == tri[:, 0]))
+    if degenerate.size:
+        f = int(degenerate[0])
+        raise ValueError(f"cloth mesh face {f} {tri[f].tolist()} repeats a vertex (a degenerate triangle)")
+    return verts, tri
+
+
+def _matchings(pairs: IntArray, n: int) -> list[IntArray]:
+    """Split springs ``(S, 2)`` over ``n`` vertices into matchings (sorted index arrays).
+
+    Each matching is grown to a maximal one in parallel rounds: a spring joins when it has the
+    lowest rank among the candidate springs at both of its ends (the lowest-ranked candidate
+    always does, so every round makes progress), then springs touching a taken vertex drop out.
+    Ranks follow a Weyl sequence of the spring index, so neighbouring springs get unrelated ranks
+    and a round takes many.  Every spring left over is next to a spring of each earlier
+    matching, so there are at most ``2 Δ - 1`` matchings (``Δ``: the largest vertex degree).
+    """
+    s = pairs.shape[0]
+    if s == 0:
+        return []
+    weyl = np.arange(s, dtype=np.uint64) * np.uint64(0x9E3779B97F4A7C15)  # wraps mod 2⁶⁴
+    rank = np.empty(s, dtype=np.int64)
+    rank[np.argsort(weyl, kind="stable")] = np.arange(s)
+    remaining = np.arange(s)
+    groups: list[IntArray] = []
+    while remaining.size:
+        taken = np.zeros(n, dtype=bool)
+        chosen: list[IntArray] = []
+        cand = remaining
+        while cand.size:
+            a, b, r = pairs[cand, 0], pairs[cand, 1], rank[cand]
+            best = np.full(n, s, dtype=np.int64)
+            np.minimum.at(best, a, r)
+            np.minimum.at(best, b, r)
+            win = (best[a] == r) & (best[b] == r)
+            chosen.append(cand[win])
+            taken[a[win]] = True
+            taken[b[win]] = True
+            cand = cand[~win]
+            cand = cand[~(taken[pairs[cand, 0]] | taken[pairs[cand, 1]])]
+        group = np.sort(np.concatenate(chosen))
+        groups.append(group)
+        left = np.ones(s, dtype=bool)
+        left[group] = False
+        remaining = remaining[left[remaining]]
+    return groups
+
+
+def mesh_springs(
+    vertices: npt.ArrayLike, faces: npt.ArrayLike, structural: float, shear: float, bend: float
+) -> SpringSet:
+    """Structural and bend springs of a triangle mesh (springs of zero stiffness are omitted).
+
+    * Structural: one spring on every unique edge, rest length its length in the given mesh,
+      stiffness ``structural`` (flagged ``structural``, so the stretch limiter holds them).  The
+      edges of a triangle fix its shape, so they resist in-plane shear as well as stretch.
+    * Bend: Provot's flexion springs: for every edge shared by exactly two triangles, a spring
+      between the two vertices opposite it, rest length their distance in the given mesh,
+      stiffness ``bend``.  Boundary edges (one triangle) and non-manifold edges (three or
+      more) get none; a pair that is already an edge, or already has a bend spring from another
+      edge, gets no second spring.
+    * ``shear`` is unused for a mesh: shear springs are the diagonals of quads (as on the
+      grid, or Blender's cloth, whose shear springs exist only on quad faces), and a triangle
+      mesh has no quads; its structural edges already resist shear.
+
+    Parameters
+    ----------
+    vertices : ``(V, 3)`` rest positions.
+    faces : ``(F, 3)`` vertex indices of the triangles.
+    structural, shear, bend : stiffnesses (force per unit length change), ``>= 0``.
+
+    Returns
+    -------
+    springs : structural springs first (edges in increasing ``(min, max)`` vertex order), then
+        bend springs, grouped into matchings (structural and bend springs in separate groups).
+    """
+    for name, value in (("structural", structural), ("shear", shear), ("bend", bend)):
+        nonneg(name, value)
+    verts, tri = _mesh_arrays(vertices, faces)
+    nv = verts.shape[0]
+    half = np.concatenate([tri[:, [0, 1]], tri[:, [1, 2]], tri[:, [2, 0]]])  # (3F, 2) half-edges
+    opposite = np.concatenate([tri[:, 2], tri[:, 0], tri[:, 1]])
+    lo, hi = half.min(axis=1), half.max(axis=1)
+    codes, inverse, counts = np.unique(lo * nv + hi, return_inverse=True, return_counts=True)
+    edges = np.stack([codes // nv, codes % nv], axis=1)
+    edge_len = np.linalg.norm(verts[edges[:, 1]] - verts[edges[:, 0]], axis=1)
+    if np.any(edge_len <= 0.0):
+        a, b = edges[int(np.flatnonzero(edge_len <= 0.0)[0])].tolist()
+        raise ValueError(
+            f"cloth mesh edge between vertices {a} and {b} has zero length (coincident vertices); "
+            "weld them first (dedupe_vertices)"
+        )
+    by_edge = opposite[np.argsort(inverse.reshape(-1), kind="stable")]
+    starts = np.cumsum(counts) - counts
+    inner = starts[counts == 2]
+    c, d = by_edge[inner], by_edge[inner + 1]
+    flex_codes = np.unique(np.minimum(c, d) * nv + np.maximum(c, d))
+    flex_codes = flex_codes[(flex_codes // nv != flex_codes % nv) & ~np.isin(flex_codes, codes)]
+    flex = np.stack([flex_codes // nv, flex_codes % nv], axis=1)
+    flex_len = np.linalg.norm(verts[flex[:, 1]] - verts[flex[:, 0]], axis=1)
+    kinds = [(edges, edge_len, float(structural), True), (flex, flex_len, float(bend), False)]
+    pairs: list[IntArray] = []
+    rest: list[FloatArray] = []
+    stiff: list[FloatArray] = []
+    struct: list[npt.NDArray[np.bool_]] = []
+    groups: list[IntArray] = []
+    offset = 0
+    for p, length, k, is_struct in kinds:
+        if k <= 0.0 or p.shape[0] == 0:
+            continue
+        pairs.append(p.astype(np.int64))
+        rest.append(length)
+        stiff.append(np.full(p.shape[0], k))
+        struct.append(np.full(p.shape[0], is_struct))
+        groups.extend(offset + g for g in _matchings(p, nv))
+        offset += p.shape[0]
+    if not pairs:
+        empty = np.zeros(0)
+        return SpringSet(np.zeros((0, 2), dtype=np.int64), empty, empty, np.zeros(0, bool), ())
+    return SpringSet(
+        np.concatenate(pairs), np.concatenate(rest), np.concatenate(stiff), np.concatenate(struct), tuple(groups)
+    )
+
+
+def dedupe_vertices(
+    vertices: npt.ArrayLike, faces: npt.ArrayLike, tol: float = 1e-9, *, max_pairs: int = 10_000_000
+) -> tuple[FloatArray, IntArray]:
+    """Weld coincident vertices of a triangle mesh (split seams of primitives or CSG output).
+
+    Vertices closer than ``tol`` are merged, transitively (a chain of vertices each within
+    ``tol`` of the next becomes one vertex, so ``tol`` should be far below the edge lengths).
+    Each merged vertex keeps the position of its lowest-indexed member; vertices keep their
+    relative order; faces that collapse (two corners welded) are dropped, the others keep
+    their winding.  Unreferenced vertices are kept.
+
+    Parameters
+    ----------
+    vertices : ``(V, 3)`` positions.
+    faces : ``(F, 3)`` vertex indices.
+    tol : largest distance (absolute) between vertices that are merged, ``>= 0``.
+    max_pairs : limit on the number of vertex pairs within ``tol`` (counted before they are
+        listed).
+
+    Returns
+    -------
+    vertices : ``(V', 3)`` welded positions.
+    faces : ``(F', 3)`` int64 faces over them.
+    """
+    verts = np.asarray(vertices, dtype=np.float64)
+    if verts.ndim != 2 or verts.shape[1] != 3 or not np.all(np.isfinite(verts)):
+        raise ValueError(f"mesh vertices must be a finite (V, 3) array, got shape {verts.shape}")
+    nv = verts.shape[0]
+    tri = np.asarray(faces)
+    if tri.size == 0:
+        tri = tri.reshape(0, 3)
+    if tri.ndim != 2 or tri.shape[1] != 3 or (tri.size and tri.dtype.kind not in "iu"):
+        raise ValueError(f"mesh faces must be an (F, 3) integer array, got shape {tri.shape}")
+    tri = tri.astype(np.int64)
+    if tri.size and (tri.min() < 0 or tri.max() >= nv):
+        raise ValueError(f"mesh faces refer to vertices outside 0..{nv - 1}")
+    nonneg("weld tolerance", tol)
+    if nv == 0:
+        return verts.copy(), tri
+    tree = cKDTree(verts)
+    n_pairs = (int(tree.count_neighbors(tree, float(tol))) - nv) // 2
+    if n_pairs > max_pairs:
+        raise ValueError(
+            f"welding with tolerance {tol:g} would pair {n_pairs} vertices, more than "
+            f"max_pairs={max_pairs}; use a smaller tolerance"
+        )
+    close = tree.query_pairs(float(tol), output_type="ndarray").astype(np.int64).reshape(-1, 2)
+    graph = sp.coo_matrix((np.ones(close.shape[0]), (close[:, 0], close[:, 1])), shape=(nv, nv))
+    n_comp, label = connected_components(graph, directed=False)
+    first = np.full(n_comp, nv, dtype=np.int64)
+    np.minimum.at(first, label, np.arange(nv))
+    order = np.argsort(first)
+    new_index = np.empty(n_comp, dtype=np.int64)
+    new_index[order] = np.arange(n_comp)
+    welded = new_index[label][tri]
+    keep = (welded[:, 0] != welded[:, 1]) & (welded[:, 1] != welded[:, 2]) & (welded[:, 2] != welded[:, 0])
+    return verts[first[order]].copy(), welded[keep]
+
+
+def disc_mesh(radius: float, rings: int) -> tuple[FloatArray, IntArray]:
+    """A round sheet of nearly equilateral triangles in the x–z plane, normals along +y.
+
+    Ring ``k`` (``k = 1 .. rings``) has ``6 k`` vertices at radius ``radius · k / rings``
+    around a centre vertex, so there are ``1 + 3 rings (rings + 1)`` vertices and
+    ``6 rings²`` triangles (a loop over rings, each vectorised).
+
+    Returns
+    -------
+    vertices : ``(V, 3)``, vertex 0 at the centre.
+    faces : ``(6 rings², 3)`` int64.
+    """
+    positive("disc radius", radius)
+    if int(rings) != rings or not 1 <= rings <= 1000:
+        raise ValueError(f"disc rings must be a whole number in 1..1000, got {rings!r}")
+    n = int(rings)
+    verts = [np.zeros((1, 3))]
+    faces = []
+    start = 1                                   # index of the first vertex of ring k
+    for k in range(1, n + 1):
+        theta = 2.0 * np.pi * np.arange(6 * k) / (6 * k)
+        r = radius * k / n
+        verts.append(np.stack([r * np.cos(theta), np.zeros(6 * k), r * np.sin(theta)], axis=1))
+        inner0 = start - 6 * (k - 1) if k > 1 else 0
+        outer = np.arange(6 * k)
+        sector, j = outer // k, outer % k
+        inner = sector * (k - 1) + j            # the inner vertex below outer j of each sector
+        inner_of = (lambda q: inner0 + q % (6 * (k - 1))) if k > 1 else (lambda q: 0 * q)
+        a = inner_of(inner)
+        faces.append(np.stack([a, start + outer, start + (outer + 1) % (6 * k)], axis=1))
+        if k > 1:
+            inward = outer[j < k - 1]
+            q = sector[j < k - 1] * (k - 1) + j[j < k - 1]
+            faces.append(np.stack([inner_of(q), start + (inward + 1) % (6 * k), inner_of(q + 1)],
+                                  axis=1))
+        start += 6 * k
+    v = np.concatenate(verts)
+    f = np.concatenate(faces).astype(np.int64)
+    d1, d2 = v[f[:, 1]] - v[f[:, 0]], v[f[:, 2]] - v[f[:, 0]]
+    flip = np.cross(d1, d2)[:, 1] < 0
+    f[flip] = f[flip][:, ::-1]
+    return v, f
+
+
+def vertex_areas(vertices: npt.ArrayLike, faces: npt.ArrayLike) -> FloatArray:
+    """Lumped area of each vertex, ``(V,)``: a third of the area of every triangle it is a corner of.
+
+    ``density · vertex_areas(v, f)`` is the per-vertex ``mass`` of a cloth of uniform areal
+    density.  The areas sum to the mesh's area.
+    """
+    verts, tri = _mesh_arrays(vertices, faces)
+    cross = np.cross(verts[tri[:, 1]] - verts[tri[:, 0]], verts[tri[:, 2]] - verts[tri[:, 0]])
+    third = np.linalg.norm(cross, axis=1) / 6.0
+    return np.bincount(tri.reshape(-1), weights=np.repeat(third, 3), minlength=verts.shape[0])
+
+
+# --------------------------------------------------------------------------------------------
 # the cloth model: precomputed topology, sparsity pattern, forces
 # --------------------------------------------------------------------------------------------
 
@@ -334,28 +631,40 @@ class ClothModel:
 
     def __init__(self, spec: ClothSpec) -> None:
         self.spec = spec
-        _validate(spec)
-        nx, ny = int(spec.nx), int(spec.ny)
+        mesh = _validate(spec)
+        self.mesh_vertices: FloatArray | None = None
+        if mesh is None:
+            nx, ny = int(spec.nx), int(spec.ny)
+            self.springs = grid_springs(nx, ny, spec.spacing, spec.structural, spec.shear, spec.bend)
+            self.faces = grid_faces(nx, ny)
+        else:
+            verts, tri = mesh
+            nx, ny = verts.shape[0], 1
+            self.mesh_vertices = verts
+            self.springs = mesh_springs(verts, tri, spec.structural, spec.shear, spec.bend)
+            self.faces = tri.astype(np.int32)
         self.nx, self.ny, self.n = nx, ny, nx * ny
-        self.springs = grid_springs(nx, ny, spec.spacing, spec.structural, spec.shear, spec.bend)
         self.damping = np.full(self.springs.rest.size, float(spec.damping))
         self.mass = np.broadcast_to(np.asarray(spec.mass, dtype=np.float64), (ny, nx)).reshape(-1).copy()
         pinned = np.zeros(self.n, dtype=bool)
         for i, j in spec.pins:
             pinned[int(j) * nx + int(i)] = True
+        if spec.pin_vertices:
+            pinned[np.asarray(spec.pin_vertices, dtype=np.int64)] = True
         self.pinned = pinned
         self.free = np.flatnonzero(~pinned)
         self.inv_mass = np.where(pinned, 0.0, 1.0 / self.mass)
-        self.faces = grid_faces(nx, ny)
         self._build_pattern()
 
     # -- geometry ----------------------------------------------------------------------------
 
     def rest_positions(self) -> FloatArray:
-        """``(N, 3)`` starting positions: the flat grid or the spec's initial positions."""
+        """``(N, 3)`` starting positions: the flat grid, the mesh or the spec's initial positions."""
         spec = self.spec
         if spec.initial_positions is not None:
             return np.asarray(spec.initial_positions, dtype=np.float64).reshape(self.n, 3).copy()
+        if self.mesh_vertices is not None:
+            return self.mesh_vertices.copy()
         u = unit3("u_axis", spec.u_axis)
         v = vec3("v_axis", spec.v_axis)
         v = v - (v @ u) * u
@@ -605,26 +914,53 @@ def _contact_velocity(v: FloatArray, n: FloatArray, friction: float) -> FloatArr
     return keep[:, None] * vt + np.maximum(vn, 0.0)[:, None] * n
 
 
-def _validate(spec: ClothSpec) -> None:
-    _grid_size(spec.nx, spec.ny)
-    n = int(spec.nx) * int(spec.ny)
-    if n > spec.max_vertices:
-        raise ValueError(
-            f"cloth grid {spec.nx} x {spec.ny} has {n} vertices, more than max_vertices={spec.max_vertices}"
-        )
-    positive("cloth spacing", spec.spacing)
+def _validate(spec: ClothSpec) -> tuple[FloatArray, IntArray] | None:
+    """Check a spec; returns the validated mesh ``(vertices, faces)`` of a mesh cloth, else ``None``."""
+    mesh: tuple[FloatArray, IntArray] | None = None
+    if spec.mesh_vertices is None and spec.mesh_faces is None:
+        _grid_size(spec.nx, spec.ny)
+        nx, ny = int(spec.nx), int(spec.ny)
+        n = nx * ny
+        if n > spec.max_vertices:
+            raise ValueError(
+                f"cloth grid {spec.nx} x {spec.ny} has {n} vertices, more than max_vertices={spec.max_vertices}"
+            )
+        positive("cloth spacing", spec.spacing)
+        vec3("cloth origin", spec.origin)
+        mass_shapes: tuple[tuple[int, ...], ...] = ((), (ny, nx))
+        init_shapes: tuple[tuple[int, ...], ...] = ((ny, nx, 3),)
+        where = f"the {spec.nx} x {spec.ny} grid"
+    else:
+        if spec.mesh_vertices is None or spec.mesh_faces is None:
+            raise ValueError("a mesh cloth needs both mesh_vertices and mesh_faces")
+        mesh = _mesh_arrays(spec.mesh_vertices, spec.mesh_faces, spec.max_vertices)
+        n = mesh[0].shape[0]
+        if (spec.nx, spec.ny) not in ((0, 0), (n, 1)):
+            raise ValueError(
+                f"nx and ny ({spec.nx} x {spec.ny}) describe a grid; leave them out for a mesh cloth "
+                f"(it is treated as {n} x 1)"
+            )
+        if spec.pins:
+            raise ValueError("pins are (i, j) grid indices; pin the vertices of a mesh cloth with pin_vertices")
+        nx, ny = n, 1
+        mass_shapes = ((), (n,), (1, n))
+        init_shapes = ((n, 3), (1, n, 3))
+        where = f"the {n} mesh vertices"
     for name in ("structural", "shear", "bend", "damping", "air_drag", "wind_drag", "collision_margin"):
         nonneg(name.replace("_", " "), getattr(spec, name))
-    vec3("cloth origin", spec.origin)
     vec3("gravity", spec.gravity)
     vec3("wind", spec.wind)
     mass = np.asarray(spec.mass, dtype=np.float64)
-    if mass.shape not in ((), (spec.ny, spec.nx)) or not np.all(np.isfinite(mass)) or np.any(mass <= 0):
-        raise ValueError(f"cloth mass must be > 0, a scalar or a ({spec.ny}, {spec.nx}) array")
+    if mass.shape not in mass_shapes or not np.all(np.isfinite(mass)) or np.any(mass <= 0):
+        shapes = " or ".join(str(sh) for sh in mass_shapes[1:])
+        raise ValueError(f"cloth mass must be > 0, a scalar or a {shapes} array")
     for pin in spec.pins:
         i, j = pin
         if not (0 <= int(i) < spec.nx and 0 <= int(j) < spec.ny):
             raise ValueError(f"pin {tuple(pin)} is outside the {spec.nx} x {spec.ny} grid")
+    for k in spec.pin_vertices:
+        if int(k) != k or not 0 <= int(k) < n:
+            raise ValueError(f"pinned vertex {k!r} is not one of {where} (indices 0..{n - 1})")
     if spec.stretch_limit is not None:
         positive("stretch limit", spec.stretch_limit)
     positive("dt", spec.dt)
@@ -636,8 +972,9 @@ def _validate(spec: ClothSpec) -> None:
     positive("cg rtol", spec.cg_rtol)
     if spec.initial_positions is not None:
         init = np.asarray(spec.initial_positions, dtype=np.float64)
-        if init.shape != (spec.ny, spec.nx, 3) or not np.all(np.isfinite(init)):
-            raise ValueError(f"initial positions must be a finite ({spec.ny}, {spec.nx}, 3) array")
+        if init.shape not in init_shapes or not np.all(np.isfinite(init)):
+            shapes = " or ".join(str(sh) for sh in init_shapes)
+            raise ValueError(f"initial positions must be a finite {shapes} array")
     for ob in spec.obstacles:
         nonneg("obstacle friction", ob.friction)
         if isinstance(ob, SphereObstacle):
@@ -645,6 +982,7 @@ def _validate(spec: ClothSpec) -> None:
             positive("sphere radius", ob.radius)
         else:
             unit3("plane normal", ob.normal)
+    return mesh
 
 
 # --------------------------------------------------------------------------------------------
@@ -767,7 +1105,8 @@ def simulate_cloth(
     ----------
     spec : the cloth.
     rng : random source of the kernel contract; the cloth model itself draws nothing from it.
-    on_step : ``on_step(t, positions)`` after every frame step, positions ``(ny, nx, 3)``.
+    on_step : ``on_step(t, positions)`` after every frame step, positions ``(ny, nx, 3)``
+        (``(1, V, 3)`` for a mesh).
     max_steps : limit on the number of sub-steps.
 
     Returns
@@ -796,9 +1135,12 @@ def simulate_cloth(
         stretch[f] = model.max_strain(st.x)
         if on_step is not None:
             on_step((f + 1) * h * sub, st.x.reshape(model.ny, model.nx, 3))
-    u, v = unit3("u_axis", spec.u_axis), vec3("v_axis", spec.v_axis)
-    fallback = np.cross(u, v)
-    fallback = fallback / max(float(np.linalg.norm(fallback)), _TINY)
+    if model.mesh_vertices is None:
+        u, v = unit3("u_axis", spec.u_axis), vec3("v_axis", spec.v_axis)
+        fallback = np.cross(u, v)
+        fallback = fallback / max(float(np.linalg.norm(fallback)), _TINY)
+    else:
+        fallback = np.array([0.0, 0.0, -1.0])  # vertices in no face: the default grid's normal
     normals = vertex_normals(st.x, model.faces, fallback)
     shape = (model.ny, model.nx, 3)
     return ClothResult(

@@ -201,3 +201,92 @@ def test_a_diverging_explicit_cloth_is_reported(tmp_path: Path) -> None:
     with pytest.raises(EvalError, match="diverged"):
         procc.build(_write(tmp_path, text.replace("pin top", "pin top\n  stretch_limit off\n"
                                                              "  springs { structural 5000 }")))
+
+
+# ---- cloth from a shape (a triangle mesh) --------------------------------------------------------
+
+
+def test_a_disc_cloth_pinned_at_its_centre_hangs_like_an_umbrella(tmp_path: Path) -> None:
+    res, stats, mesh = _built(tmp_path, _cloth("""
+      shape disc(radius: 0.5, rings: 8)  at [0, 1, 0]
+      pin center
+      mass 0.002
+      force gravity [0, -9.81, 0]
+      integrator implicit  dt 1/60  duration 1"""))
+    # 1 + 3 n (n + 1) vertices and 6 n² triangles for n rings
+    assert stats["vertices"] == 217 and stats["triangles"] == 384 and stats["pinned"] == 1
+    x = res.positions.reshape(-1, 3)
+    np.testing.assert_array_equal(x[0], [0.0, 1.0, 0.0])          # the centre never moves
+    assert np.all(x[1:, 1] < 1.0) and np.all(np.isfinite(x))
+    rim = np.linalg.norm(x[-48:, [0, 2]], axis=1)                 # the outer ring
+    assert rim.max() < 0.45 and x[-48:, 1].max() < 0.8            # drawn in and hanging down
+    assert stats["peak_stretch"] <= 0.1 * (1 + 1e-6)
+    assert mesh.vertices.shape == (217, 3) and mesh.faces.shape == (384, 3)
+
+
+def test_a_drum_pinned_at_its_boundary_sags_in_the_middle(tmp_path: Path) -> None:
+    res, stats, _ = _built(tmp_path, _cloth("""
+      shape disc(radius: 0.5, rings: 6)
+      pin boundary
+      force gravity [0, -9.81, 0]
+      integrator implicit  dt 1/60  duration 1"""))
+    assert stats["pinned"] == 36                                   # the 6 n rim vertices
+    x = res.positions.reshape(-1, 3)
+    np.testing.assert_array_equal(x[-36:, 1], 0.0)
+    assert x[0, 1] == x[:, 1].min() < -0.005                      # the centre sags most
+
+
+def test_a_sphere_shell_pinned_at_its_top(tmp_path: Path) -> None:
+    res, stats, _ = _built(tmp_path, _cloth("""
+      shape sphere(0.2)  at [0, 1, 0]
+      pin top
+      mass 0.001
+      force gravity [0, -9.81, 0]
+      integrator implicit  dt 1/60  duration 0.5"""))
+    x = res.positions.reshape(-1, 3)
+    assert stats["pinned"] == 1 and stats["triangles"] == 2 * stats["vertices"] - 4  # closed
+    top = int(np.argmax(x[:, 1]))
+    np.testing.assert_allclose(x[top], [0.0, 1.2, 0.0], atol=1e-12)
+    assert x[:, 1].min() < 0.8 - 1e-3                              # it sags under its weight
+
+
+def test_pin_by_vertex_id_and_the_state_dump(tmp_path: Path) -> None:
+    path = _write(tmp_path, _cloth("""
+      shape disc(radius: 0.3, rings: 2)
+      pin [7, 12]
+      force gravity [0, -9.81, 0]
+      integrator implicit  dt 1/60  duration 0.2"""))
+    out = run_procc("dump", path, "--stage", "state", "--object", "c")
+    rows = [json.loads(line) for line in out.stdout.splitlines()]
+    assert len(rows) == 19 and [r["id"] for r in rows] == list(range(19))
+    assert rows[7]["position"][1] == 0.0 and rows[12]["position"][1] == 0.0
+    assert rows[0]["position"][1] < 0.0
+
+
+@pytest.mark.parametrize("body, message", [
+    ("shape disc(radius: 0.5, rings: 4)\n  spacing 0.1", "'spacing' belongs to a grid cloth"),
+    ("shape disc(radius: 0.5, rings: 4)\n  pin middle", "unknown pin 'middle'"),
+    ("shape disc(radius: 0.5, rings: 2)\n  pin [19]", "the shape has vertices 0..18"),
+    ("shape disc(radius: 0.5, rings: 2.5)", "rings must be a whole number"),
+    ("shape disc(radius: -1)", "disc radius"),
+    ("shape disc(radius: 0.5, ring: 4)", "has no parameter 'ring'"),
+])
+def test_shape_cloth_errors(tmp_path: Path, body: str, message: str) -> None:
+    with pytest.raises(ProcError) as err:
+        procc.build(_write(tmp_path, _cloth(body + "\n  integrator implicit  duration 0.1")))
+    e = err.value.errors[0] if isinstance(err.value, ProcErrors) else err.value
+    assert message in e.message + " " + (e.hint or "")
+    assert e.span is not None
+
+
+def test_pin_center_of_a_grid(tmp_path: Path) -> None:
+    # `center` is a property word elsewhere; after `pin` it is the grid's middle vertex
+    res, stats, _ = _built(tmp_path, _cloth("""
+      grid 5 x 5  spacing 0.1  axes [1, 0, 0] [0, 0, 1]
+      pin center
+      force gravity [0, -9.81, 0]
+      integrator implicit  dt 1/60  duration 0.3"""))
+    x = res.positions.reshape(5, 5, 3)
+    assert stats["pinned"] == 1
+    np.testing.assert_array_equal(x[2, 2], [0.2, 0.0, 0.2])
+    assert x[0, 0, 1] < -0.01

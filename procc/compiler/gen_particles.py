@@ -44,7 +44,7 @@ MAX_GRID = 256                  # cells along the longest side of a media / blob
 
 # ---- the block's entries, with keyword-split properties joined again --------------------------
 
-_JOINED = ("force", "material", "color_by")   # `force drag 0.02`, `color_by speed 0 to 8`
+_JOINED = ("force", "material", "color_by", "pin")   # `force drag 0.02`, `pin center`
 _FORCE_OPTIONS = ("scale", "speed", "radius", "damping")
 
 
@@ -1730,8 +1730,12 @@ def read_cloth(ctx: GenContext) -> tuple[C.ClothSpec, list[Entry]]:
             raise EvalError(f"'{ent.key}' is not a cloth property" +
                             (" (write force drag 0.5)" if ent.key == "drag" else ""), ent.span)
     name = f"cloth '{ctx.decl.name}'"
+    if p.has("shape"):
+        return _read_mesh_cloth(ctx, ents, name), ents
     if not p.has("grid"):
-        raise EvalError(f"{name} needs a grid: grid 40 x 30", ctx.decl.name_span)
+        raise EvalError(f"{name} needs a grid (grid 40 x 30) or a shape (shape disc(radius: 0.5,"
+                        " rings: 12), shape sphere(0.3) or a declared object)",
+                        ctx.decl.name_span)
     nx, ny = p.dims("grid", None)
     if nx < 2 or ny < 2:
         raise EvalError(f"a cloth grid needs at least 2 x 2 vertices, got {nx} x {ny}",
@@ -1752,6 +1756,18 @@ def read_cloth(ctx: GenContext) -> tuple[C.ClothSpec, list[Entry]]:
         if np.linalg.norm(np.cross(u, v)) < 1e-9 * max(np.linalg.norm(u) * np.linalg.norm(v),
                                                        1e-300):
             raise EvalError("the two cloth axes must not be parallel", axes.span)
+    common = _cloth_common(ctx, ents, name)
+    spec = C.ClothSpec(
+        nx=nx, ny=ny, spacing=p.num("spacing", 0.05, lo=0.0, lo_open=True),
+        origin=tuple(float(c) for c in p.vec("at", (0.0, 0.0, 0.0))),
+        u_axis=tuple(float(c) for c in u), v_axis=tuple(float(c) for c in v),
+        pins=_pins(p, ents, nx, ny), **common)
+    return spec, ents
+
+
+def _cloth_common(ctx: GenContext, ents: list[Entry], name: str) -> dict[str, Any]:
+    """The ClothSpec fields a grid and a mesh cloth share: springs, forces, obstacles, time."""
+    p = ctx.props
     springs = Props(p.item("springs").block if p.has("springs") else None, p.resolver, p.rng)
     limit_it = p.item("stretch_limit")
     stretch: float | None = 0.1
@@ -1767,20 +1783,108 @@ def read_cloth(ctx: GenContext) -> tuple[C.ClothSpec, list[Entry]]:
         raise LimitExceeded(f"{name}: {frames * steps_sub:,} sub-steps, more than {MAX_STEPS:,}",
                             p.item("substeps").span if p.has("substeps") else ctx.decl.name_span)
     forces = _cloth_forces(p, ents)
-    spec = C.ClothSpec(
-        nx=nx, ny=ny, spacing=p.num("spacing", 0.05, lo=0.0, lo_open=True),
-        origin=tuple(float(c) for c in p.vec("at", (0.0, 0.0, 0.0))),
-        u_axis=tuple(float(c) for c in u), v_axis=tuple(float(c) for c in v),
+    return dict(
         mass=p.num("mass", 0.01, lo=0.0, lo_open=True),
         structural=springs.num("structural", 800.0, lo=0.0),
         shear=springs.num("shear", 300.0, lo=0.0), bend=springs.num("bend", 50.0, lo=0.0),
         damping=springs.num("damping", 2.0, lo=0.0), air_drag=forces["air_drag"],
-        pins=_pins(p, ents, nx, ny), gravity=forces["gravity"], wind=forces["wind"],
+        gravity=forces["gravity"], wind=forces["wind"],
         wind_drag=forces["wind_drag"], obstacles=_cloth_obstacles(p, ents),
         stretch_limit=stretch,
         integrator=p.sym("integrator", "implicit", _CLOTH_INTEGRATORS), dt=h,
         duration=duration, substeps=steps_sub, max_vertices=ctx.options.max_particles)
-    return spec, ents
+
+
+_MESH_PIN_WORDS = ("center", "top", "bottom", "left", "right", "front", "back", "boundary",
+                   "all")
+
+
+def _cloth_mesh(ctx: GenContext, name: str) -> tuple[np.ndarray, np.ndarray]:
+    """The rest mesh of ``shape …``: ``disc(radius, rings)``, a primitive or a declared
+    object, welded, and moved by ``at``."""
+    p = ctx.props
+    it = p.item("shape")
+    if len(it.args) != 1 or it.block is not None:
+        raise EvalError("shape takes one shape: shape disc(radius: 0.5, rings: 12)", it.span)
+    e = it.args[0].value
+    span = e.span
+    v = style_value(p, e, ("disc",))
+    if isinstance(v, CallValue) and v.name == "disc":
+        b = _bind_call("disc", ("radius", "rings"), list(v.args), list(v.kwargs.items()), span)
+        rings = _num(b, "rings", span, "disc", 12.0)
+        try:
+            verts, faces = C.disc_mesh(_num(b, "radius", span, "disc", 0.5), rings)
+        except ValueError as err:
+            raise EvalError(f"{name}: {err}", span) from None
+    else:
+        raw_v, raw_f = _surface_mesh(ctx, v, span)
+        ext = float(np.ptp(raw_v, axis=0).max()) if raw_v.size else 0.0
+        verts, faces = C.dedupe_vertices(raw_v, raw_f, 1e-9 * max(ext, 1e-300))
+    n = verts.shape[0]
+    if n > ctx.options.max_particles:
+        raise LimitExceeded(f"{name}: the shape has {n:,} vertices, more than the limit of "
+                            f"{ctx.options.max_particles:,}", span,
+                            hint="use a coarser shape, or raise the limit with --max-particles N")
+    return verts + p.vec("at", (0.0, 0.0, 0.0)), faces
+
+
+def _mesh_pins(p: Props, ents: list[Entry], verts: np.ndarray, faces: np.ndarray
+               ) -> tuple[int, ...]:
+    """Pinned vertex ids of a mesh cloth: words (extremes of the rest shape, its centre, its
+    boundary) or vertex ids."""
+    pins: set[int] = set()
+    ext = float(np.ptp(verts, axis=0).max())
+    tol = 1e-6 * max(ext, 1e-300)
+    n = verts.shape[0]
+    for ent in ents:
+        if ent.key != "pin":
+            continue
+        if not ent.args:
+            raise EvalError(f"pin takes words ({', '.join(_MESH_PIN_WORDS)}) or vertex ids "
+                            "(pin [0, 12])", ent.span)
+        for a in ent.args:
+            if isinstance(a, ast.Name):
+                word = a.dotted
+                if word not in _MESH_PIN_WORDS:
+                    raise EvalError(f"unknown pin '{word}' for a cloth shape", a.span,
+                                    hint=did_you_mean(word, list(_MESH_PIN_WORDS)) or
+                                    f"use {', '.join(_MESH_PIN_WORDS)} or vertex ids")
+                pins.update(_pin_word(word, verts, faces, tol).tolist())
+                continue
+            ids = _ids(p.value(a), a.span, "pin")
+            if ids.max() >= n:
+                raise EvalError(f"pin {int(ids.max())}: the shape has vertices 0..{n - 1}",
+                                a.span)
+            pins.update(ids.tolist())
+    return tuple(sorted(pins))
+
+
+def _pin_word(word: str, verts: np.ndarray, faces: np.ndarray, tol: float) -> np.ndarray:
+    if word == "all":
+        return np.arange(verts.shape[0])
+    if word == "center":
+        return np.array([int(np.argmin(np.linalg.norm(verts - verts.mean(axis=0), axis=1)))])
+    if word == "boundary":              # vertices of edges used by one triangle
+        e = np.sort(np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]]),
+                    axis=1)
+        edges, count = np.unique(e, axis=0, return_counts=True)
+        return np.unique(edges[count == 1])
+    axis, high = {"top": (1, True), "bottom": (1, False), "left": (0, False),
+                  "right": (0, True), "front": (2, False), "back": (2, True)}[word]
+    c = verts[:, axis]
+    return np.flatnonzero(c >= c.max() - tol) if high else np.flatnonzero(c <= c.min() + tol)
+
+
+def _read_mesh_cloth(ctx: GenContext, ents: list[Entry], name: str) -> C.ClothSpec:
+    p = ctx.props
+    for key in ("grid", "spacing", "axes"):
+        if p.has(key):
+            raise EvalError(f"'{key}' belongs to a grid cloth; this cloth has a shape",
+                            p.item(key).span)
+    verts, faces = _cloth_mesh(ctx, name)
+    return C.ClothSpec(mesh_vertices=verts, mesh_faces=faces,
+                       pin_vertices=_mesh_pins(p, ents, verts, faces),
+                       **_cloth_common(ctx, ents, name))
 
 
 def cloth_state_lines(res: C.ClothResult, nx: int) -> str:
@@ -1814,17 +1918,17 @@ def build_cloth(ctx: GenContext) -> Built:
     verts = res.positions.reshape(-1, 3)
     mesh = ir.Mesh(verts.copy(), res.faces.astype(np.int32), res.normals.reshape(-1, 3).copy(),
                    solid=False)
-    pins = np.array(spec.pins, dtype=np.int64).reshape(-1, 2)
+    pinned = len(spec.pins) + len(spec.pin_vertices)
     stats = {
         "name": ctx.name, "kind": "cloth", "vertices": int(verts.shape[0]),
-        "triangles": int(res.faces.shape[0]), "pinned": int(pins.shape[0]),
+        "triangles": int(res.faces.shape[0]), "pinned": int(pinned),
         "steps": int(frames * spec.substeps), "duration": float(res.time),
         "integrator": str(C.ClothIntegrator(spec.integrator).value),
         "max_stretch": float(res.max_stretch[-1]) if res.max_stretch.size else 0.0,
         "peak_stretch": float(res.max_stretch.max()) if res.max_stretch.size else 0.0,
         "bbox": _bbox([verts]),
     }
-    nx = spec.nx
+    nx = int(res.positions.shape[1])     # a mesh cloth is one row of V vertices
 
     def dump_state(step: int | None) -> str:
         if step is not None:

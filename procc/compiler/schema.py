@@ -61,8 +61,10 @@ PARTICLES: Schema = {k: None for k in _FORCES + ["render", "spawn", "emitter", "
 PARTICLES["emitter"] = EMITTER
 PARTICLES["collide"] = COLLIDE
 PARTICLES["spawn"] = EMITTER
-CLOTH: Schema = {k: None for k in _FORCES + ["grid", "spacing", "at", "axes", "pin", "springs",
-                                             "stretch_limit", "mass", "substeps", "color"]}
+# `pin center` reaches the checker as `pin` + `center` (a property word) and is joined again.
+CLOTH: Schema = {k: None for k in _FORCES + ["grid", "shape", "spacing", "at", "axes", "pin",
+                                             "springs", "stretch_limit", "mass", "substeps",
+                                             "color", "center"]}
 CLOTH["springs"] = {k: None for k in ("structural", "shear", "bend", "damping")}
 CLOTH["collide"] = COLLIDE
 SPECIES: Schema = {k: None for k in ("model", "seedlings", "radius", "growth", "max_radius",

@@ -290,3 +290,23 @@ def test_pin_center_of_a_grid(tmp_path: Path) -> None:
     assert stats["pinned"] == 1
     np.testing.assert_array_equal(x[2, 2], [0.2, 0.0, 0.2])
     assert x[0, 0, 1] < -0.01
+
+
+def test_a_cloth_drapes_over_a_terrain(tmp_path: Path) -> None:
+    text = """
+terrain hills { size [4, 1, 4]  resolution 33  height 0.5 + 0.5 * sin(360 * x) * sin(360 * z) }
+cloth c {
+  grid 16 x 16  spacing 0.2  at [-1.5, 1.5, -1.5]  axes [1, 0, 0] [0, 0, 1]
+  mass 0.005
+  springs { structural 300  shear 100  bend 1  damping 0.3 }
+  force gravity [0, -9.81, 0]
+  collide hills { friction 0.5 }
+  integrator implicit  dt 1/120  duration 1
+}
+place c
+"""
+    ev = procc.evaluator(_write(tmp_path, text))
+    x = ev.built["c"].extra["cloth"].positions.reshape(-1, 3)
+    ground = ev.built["hills"].extra["sampler"].height(x[:, 0], x[:, 2])
+    assert np.all(x[:, 1] >= ground - 1e-9)                        # never inside the terrain
+    assert np.median(x[:, 1] - ground) < 0.05                      # lying on it

@@ -1696,7 +1696,7 @@ def _nonneg(v: float, span: SourceSpan, what: str) -> float:
     return v
 
 
-def _cloth_obstacles(p: Props, ents: list[Entry]) -> tuple[Any, ...]:
+def _cloth_obstacles(ctx: GenContext, p: Props, ents: list[Entry]) -> tuple[Any, ...]:
     out: list[Any] = []
     for ent in ents:
         if ent.key != "collide":
@@ -1711,7 +1711,9 @@ def _cloth_obstacles(p: Props, ents: list[Entry]) -> tuple[Any, ...]:
         if name == "self":
             raise EvalError("cloth self-collision is not simulated", span,
                             hint="collide with sphere(center, radius) or plane(normal, offset)")
-        if name == "plane":
+        if name == "terrain":
+            out.append(_terrain_collider(ctx, b["object"], span, 0.0, fr, False))
+        elif name == "plane":
             out.append(C.PlaneObstacle(_vec(b, "normal", span, "plane", (0.0, 1.0, 0.0)),
                                        _num(b, "offset", span, "plane", 0.0), fr))
         else:
@@ -1789,7 +1791,7 @@ def _cloth_common(ctx: GenContext, ents: list[Entry], name: str) -> dict[str, An
         shear=springs.num("shear", 300.0, lo=0.0), bend=springs.num("bend", 50.0, lo=0.0),
         damping=springs.num("damping", 2.0, lo=0.0), air_drag=forces["air_drag"],
         gravity=forces["gravity"], wind=forces["wind"],
-        wind_drag=forces["wind_drag"], obstacles=_cloth_obstacles(p, ents),
+        wind_drag=forces["wind_drag"], obstacles=_cloth_obstacles(ctx, p, ents),
         stretch_limit=stretch,
         integrator=p.sym("integrator", "implicit", _CLOTH_INTEGRATORS), dt=h,
         duration=duration, substeps=steps_sub, max_vertices=ctx.options.max_particles)

@@ -31,6 +31,7 @@ from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
 from procc.compiler.kernels._checks import nonneg, positive, unit3, vec3
+from procc.compiler.kernels.heightfield import HeightfieldCollider
 
 from procc.compiler.kernels.particles import solve_spd, spring_blocks
 
@@ -147,7 +148,9 @@ class PlaneObstacle:
     friction: float = 0.0
 
 
-Obstacle = Union[SphereObstacle, PlaneObstacle]
+# A terrain obstacle is a HeightfieldCollider (its friction is used; restitution and kill are
+# ignored: cloth contact is inelastic).
+Obstacle = Union[SphereObstacle, PlaneObstacle, HeightfieldCollider]
 
 
 @dataclass(frozen=True, slots=True, eq=False)
@@ -169,7 +172,7 @@ class ClothSpec:
     gravity : acceleration.
     wind, wind_drag : wind velocity and aerodynamic coefficient: a triangle of area ``A`` and
         unit normal ``n`` gets ``wind_drag · A · ((w - v) · n) n``, a third to each vertex.
-    obstacles : spheres and planes.
+    obstacles : spheres, planes and terrains (heightfields).
     collision_margin : thickness kept between cloth and obstacles.
     stretch_limit : largest structural strain allowed (Provot 1995), ``None`` for no limit.
     stretch_iterations : Gauss–Newton iteration cap of the stretch limiter.
@@ -869,6 +872,22 @@ class ClothModel:
             kept &= ~drop
         return -(jw.T @ lam).reshape(self.n, 3), kept
 
+    def _clearance(self, ob: HeightfieldCollider) -> float:
+        """Extra height kept above a terrain so that flat cloth triangles between vertices
+        resting on it do not cut into its bumps: twice the sag ``κ L² / 8`` of the longest
+        structural edge ``L`` over the terrain's largest curvature ``κ``."""
+        h = ob.heights
+        nz, nx = h.shape
+        dx, dz = ob.size_x / max(nx - 1, 1), ob.size_z / max(nz - 1, 1)
+        curv = 0.0
+        if nx >= 3:
+            curv = max(curv, float(np.abs(np.diff(h, 2, axis=1)).max()) / dx**2)
+        if nz >= 3:
+            curv = max(curv, float(np.abs(np.diff(h, 2, axis=0)).max()) / dz**2)
+        s = self.springs
+        edge = float(s.rest[s.structural].max()) if np.any(s.structural) else 0.0
+        return curv * edge**2 / 4.0
+
     def collide(self, x: FloatArray, v: FloatArray) -> None:
         """Project vertices out of the obstacles and remove their inward velocity (in place)."""
         margin = self.spec.collision_margin
@@ -883,6 +902,15 @@ class ClothModel:
                 n = rel[inside] / np.where(r[inside] > _TINY, r[inside], 1.0)[:, None]
                 n[r[inside] <= _TINY] = (0.0, 1.0, 0.0)
                 x[inside] = c + (ob.radius + margin) * n
+            elif isinstance(ob, HeightfieldCollider):
+                gap = margin + self._clearance(ob)
+                inside = np.flatnonzero((ob.distance(x) < gap) & ~self.pinned)
+                if inside.size == 0:
+                    continue
+                up = np.array([0.0, gap, 0.0])
+                on = ob.project(x[inside] - up)
+                n = ob.normal_at(on)
+                x[inside] = on + up
             else:
                 nrm = unit3("plane normal", ob.normal)
                 dist = x @ nrm - ob.offset
@@ -980,6 +1008,8 @@ def _validate(spec: ClothSpec) -> tuple[FloatArray, IntArray] | None:
         if isinstance(ob, SphereObstacle):
             vec3("sphere center", ob.center)
             positive("sphere radius", ob.radius)
+        elif isinstance(ob, HeightfieldCollider):
+            continue                      # validated when it was made
         else:
             unit3("plane normal", ob.normal)
     return mesh

@@ -310,3 +310,52 @@ place c
     ground = ev.built["hills"].extra["sampler"].height(x[:, 0], x[:, 2])
     assert np.all(x[:, 1] >= ground - 1e-9)                        # never inside the terrain
     assert np.median(x[:, 1] - ground) < 0.05                      # lying on it
+
+
+BALLOON = _cloth("""
+  shape sphere(0.3)  at [0, 0.6, 0]
+  mass 0.0005
+  {pressure}
+  springs { structural 200  bend 0.5  damping 0.05 }
+  force gravity [0, -9.81, 0]
+  collide plane([0, 1, 0], 0) { friction 0.5 }
+  integrator implicit  dt 1/240  duration 0.8""")
+
+
+def test_pressure_keeps_a_balloon_round_where_an_empty_shell_collapses(tmp_path: Path) -> None:
+    full, _, _ = _built(tmp_path, BALLOON.replace("{pressure}", "pressure 40"))
+    empty, _, _ = _built(tmp_path, BALLOON.replace("{pressure}", ""))
+    hf = np.ptp(full.positions.reshape(-1, 3)[:, 1])
+    he = np.ptp(empty.positions.reshape(-1, 3)[:, 1])
+    assert 0.45 < hf < 0.65 and he < 0.5 * hf
+
+
+def test_gas_pressure_forces_sum_to_zero_and_grow_the_volume() -> None:
+    from procc.compiler.kernels import cloth as C
+    import manifold3d as M
+    m = M.Manifold.sphere(0.3, 24).to_mesh()
+    v, f = np.asarray(m.vert_properties)[:, :3], np.asarray(m.tri_verts)
+    volumes = []
+    for p in (5.0, 20.0):
+        spec = C.ClothSpec(mesh_vertices=v, mesh_faces=f, pressure=p, gravity=(0, 0, 0),
+                           structural=200, bend=0.5, damping=0.5, stretch_limit=None, dt=1 / 120,
+                           duration=1.0)
+        model = C.ClothModel(spec)
+        # a closed surface: the area normals, and so the pressure forces, cancel
+        np.testing.assert_allclose(model._pressure(model.rest_positions()).sum(axis=0), 0.0,
+                                   atol=1e-12)
+        res = C.simulate_cloth(spec, np.random.default_rng(0))
+        x = res.positions.reshape(-1, 3)
+        volumes.append(model.volume(x))
+        r = np.linalg.norm(x - x.mean(axis=0), axis=1)
+        assert np.ptp(r) < 0.05 * r.mean()                       # it stays round
+    assert model.rest_volume < volumes[0] < volumes[1]
+
+
+@pytest.mark.parametrize("body, message", [
+    ("grid 4 x 4\n  pressure 10", "pressure needs a closed shape"),
+    ("shape disc(radius: 0.3, rings: 3)\n  pressure 10", "pressure needs a closed shape"),
+])
+def test_pressure_errors(tmp_path: Path, body: str, message: str) -> None:
+    with pytest.raises(ProcError, match=message):
+        procc.build(_write(tmp_path, _cloth(body + "\n  integrator implicit  duration 0.1")))

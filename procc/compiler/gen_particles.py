@@ -1734,6 +1734,9 @@ def read_cloth(ctx: GenContext) -> tuple[C.ClothSpec, list[Entry]]:
     name = f"cloth '{ctx.decl.name}'"
     if p.has("shape"):
         return _read_mesh_cloth(ctx, ents, name), ents
+    if p.has("pressure"):
+        raise EvalError("pressure needs a closed shape (shape sphere(0.3)), not a grid",
+                        p.item("pressure").span)
     if not p.has("grid"):
         raise EvalError(f"{name} needs a grid (grid 40 x 30) or a shape (shape disc(radius: 0.5,"
                         " rings: 12), shape sphere(0.3) or a declared object)",
@@ -1886,6 +1889,7 @@ def _read_mesh_cloth(ctx: GenContext, ents: list[Entry], name: str) -> C.ClothSp
     verts, faces = _cloth_mesh(ctx, name)
     return C.ClothSpec(mesh_vertices=verts, mesh_faces=faces,
                        pin_vertices=_mesh_pins(p, ents, verts, faces),
+                       pressure=p.num("pressure", 0.0, lo=0.0),
                        **_cloth_common(ctx, ents, name))
 
 

@@ -64,7 +64,7 @@ PARTICLES["spawn"] = EMITTER
 # `pin center` reaches the checker as `pin` + `center` (a property word) and is joined again.
 CLOTH: Schema = {k: None for k in _FORCES + ["grid", "shape", "spacing", "at", "axes", "pin",
                                              "springs", "stretch_limit", "mass", "substeps",
-                                             "color", "center"]}
+                                             "color", "center", "pressure"]}
 CLOTH["springs"] = {k: None for k in ("structural", "shear", "bend", "damping")}
 CLOTH["collide"] = COLLIDE
 SPECIES: Schema = {k: None for k in ("model", "seedlings", "radius", "growth", "max_radius",

@@ -172,6 +172,9 @@ class ClothSpec:
     gravity : acceleration.
     wind, wind_drag : wind velocity and aerodynamic coefficient: a triangle of area ``A`` and
         unit normal ``n`` gets ``wind_drag · A · ((w - v) · n) n``, a third to each vertex.
+    pressure : gas pressure inside a closed mesh at its rest volume ``V0``; at volume ``V``
+        it is ``pressure · V0 / V`` (isothermal ideal gas) and pushes each triangle along its
+        outward normal with ``p · A``, a third to each vertex (a balloon).  0: none.
     obstacles : spheres, planes and terrains (heightfields).
     collision_margin : thickness kept between cloth and obstacles.
     stretch_limit : largest structural strain allowed (Provot 1995), ``None`` for no limit.
@@ -213,6 +216,7 @@ class ClothSpec:
     gravity: tuple[float, float, float] = (0.0, -9.81, 0.0)
     wind: tuple[float, float, float] = (0.0, 0.0, 0.0)
     wind_drag: float = 0.0
+    pressure: float = 0.0
     obstacles: tuple[Obstacle, ...] = ()
     collision_margin: float = 1e-3
     stretch_limit: float | None = 0.1
@@ -657,7 +661,36 @@ class ClothModel:
         self.pinned = pinned
         self.free = np.flatnonzero(~pinned)
         self.inv_mass = np.where(pinned, 0.0, 1.0 / self.mass)
+        self.rest_volume = 0.0
+        if spec.pressure != 0.0:
+            e = np.sort(np.concatenate([self.faces[:, [0, 1]], self.faces[:, [1, 2]],
+                                        self.faces[:, [2, 0]]]), axis=1)
+            _, uses = np.unique(e, axis=0, return_counts=True)
+            if mesh is None or np.any(uses != 2):
+                raise ValueError("pressure needs a closed shape (every edge shared by two "
+                                 "triangles), such as a sphere")
+            self.rest_volume = self.volume(self.rest_positions())
+            if abs(self.rest_volume) <= _TINY:
+                raise ValueError("pressure needs a shape that encloses a volume")
         self._build_pattern()
+
+    def volume(self, x: FloatArray) -> float:
+        """Signed volume enclosed by the faces (positive for outward winding)."""
+        t = self.faces
+        return float(np.einsum("ij,ij->i", x[t[:, 0]], np.cross(x[t[:, 1]], x[t[:, 2]])).sum()) / 6.0
+
+    def _pressure(self, x: FloatArray) -> FloatArray:
+        """Gas pressure forces ``(N, 3)`` (see :class:`ClothSpec`)."""
+        t = self.faces
+        vol = self.volume(x)
+        if vol * self.rest_volume <= 0.0:
+            raise ValueError("a pressurised shape turned inside out; lower the pressure or dt")
+        p = self.spec.pressure * self.rest_volume / vol
+        area_normal = 0.5 * np.cross(x[t[:, 1]] - x[t[:, 0]], x[t[:, 2]] - x[t[:, 0]])
+        if self.rest_volume < 0.0:
+            area_normal = -area_normal
+        per_vertex = np.repeat((p / 3.0) * area_normal, 3, axis=0)
+        return self._scatter(t.reshape(-1).astype(np.int64), per_vertex)
 
     # -- geometry ----------------------------------------------------------------------------
 
@@ -712,6 +745,8 @@ class ClothModel:
             f += self._scatter(np.concatenate([s.pairs[:, 0], s.pairs[:, 1]]), np.concatenate([fs, -fs]))
         if spec.wind_drag > 0.0 and self.faces.shape[0]:
             f += self._wind(x, v)
+        if spec.pressure != 0.0:
+            f += self._pressure(x)
         return f
 
     def _wind(self, x: FloatArray, v: FloatArray) -> FloatArray:
@@ -974,7 +1009,8 @@ def _validate(spec: ClothSpec) -> tuple[FloatArray, IntArray] | None:
         mass_shapes = ((), (n,), (1, n))
         init_shapes = ((n, 3), (1, n, 3))
         where = f"the {n} mesh vertices"
-    for name in ("structural", "shear", "bend", "damping", "air_drag", "wind_drag", "collision_margin"):
+    for name in ("structural", "shear", "bend", "damping", "air_drag", "wind_drag", "collision_margin",
+                 "pressure"):
         nonneg(name.replace("_", " "), getattr(spec, name))
     vec3("gravity", spec.gravity)
     vec3("wind", spec.wind)
@@ -1055,6 +1091,8 @@ def _step_xpbd(model: ClothModel, st: _State, h: float) -> int:
     external = model.mass[:, None] * np.asarray(model.spec.gravity) - model.spec.air_drag * st.v
     if model.spec.wind_drag > 0.0 and model.faces.shape[0]:
         external = external + model._wind(st.x, st.v)
+    if model.spec.pressure != 0.0:
+        external = external + model._pressure(st.x)
     v = st.v + h * external * model.inv_mass[:, None]
     p = st.x + h * v
     if s.pairs.shape[0]:

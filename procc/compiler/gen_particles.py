@@ -885,21 +885,6 @@ def _predict(spec: SimSpec, counts: list[np.ndarray]) -> float:
     return sum(made)
 
 
-def _candidate_pairs(x: np.ndarray, radius: float) -> np.ndarray:
-    """Pairs of particles closer than ``radius`` ``(P, 2)``, empty when there are none.
-
-    K.neighbour_pairs fails with numpy's "need at least one array to concatenate" when no two
-    points share or neighbour a cell; that case has no pairs."""
-    if x.shape[0] < 2:
-        return np.zeros((0, 2), dtype=np.int64)
-    try:
-        return K.neighbour_pairs(x, radius)
-    except ValueError as err:
-        if "concatenate" not in str(err):
-            raise
-        return np.zeros((0, 2), dtype=np.int64)
-
-
 class Simulation:
     """Runs a :class:`SimSpec`: spawn, integrate, collide, age, fire sub-emitters, compact."""
 
@@ -985,7 +970,7 @@ class Simulation:
         if spec.colliders.self_radius is not None:
             r = spec.colliders.self_radius
             v1 = K.collide_particles(x1, v1, pool.m, r, spec.colliders.self_restitution,
-                                     pairs=_candidate_pairs(x1, 2.0 * r))
+                                     pairs=K.neighbour_pairs(x1, 2.0 * r))
         return x1, v1, killed, held
 
     def _advance(self, t: float) -> None:

@@ -419,48 +419,6 @@ def test_unknown_shape_and_bad_parameters_raise() -> None:
 
 
 # ---------------------------------------------------------------------------------------------
-# neighbours
-# ---------------------------------------------------------------------------------------------
-
-
-def _brute_pairs(pts: np.ndarray, r: float) -> np.ndarray:
-    """All pairs with squared distance < r², by rows of the full distance matrix."""
-    found = []
-    for i in range(len(pts) - 1):
-        d2 = ((pts[i + 1 :] - pts[i]) ** 2).sum(axis=1)
-        j = np.flatnonzero(d2 < r * r) + i + 1
-        found.append(np.stack([np.full(j.size, i), j], axis=1))
-    return np.concatenate(found)
-
-
-def _sorted(pairs: np.ndarray) -> np.ndarray:
-    return pairs[np.lexsort((pairs[:, 1], pairs[:, 0]))]
-
-
-@pytest.mark.parametrize("radius", [0.03, 0.1, 0.5])
-def test_neighbour_pairs_equal_brute_force(radius: float) -> None:
-    rng = np.random.default_rng(8)
-    pts = np.concatenate([rng.uniform(size=(1000, 3)), rng.normal(0.5, 0.02, size=(200, 3))])
-    pts[5] = pts[6]  # a duplicate point
-    found = P.neighbour_pairs(pts, radius)
-    assert found.shape[1] == 2 and np.all(found[:, 0] < found[:, 1])
-    np.testing.assert_array_equal(_sorted(found), _brute_pairs(pts, radius))
-
-
-def test_neighbour_pairs_on_a_huge_extent_use_compressed_cells() -> None:
-    rng = np.random.default_rng(9)
-    clusters = rng.uniform(-1e12, 1e12, size=(20, 3))
-    pts = (clusters[:, None, :] + rng.uniform(0, 3e-3, size=(20, 15, 3))).reshape(-1, 3)
-    np.testing.assert_array_equal(_sorted(P.neighbour_pairs(pts, 2e-3)), _brute_pairs(pts, 2e-3))
-
-
-def test_neighbour_search_refuses_an_exploding_candidate_count() -> None:
-    pts = np.random.default_rng(0).uniform(size=(3000, 3))
-    with pytest.raises(ValueError, match="candidate pairs"):
-        P.neighbour_pairs(pts, 2.0, max_candidates=100_000)
-
-
-# ---------------------------------------------------------------------------------------------
 # the particle-system driver
 # ---------------------------------------------------------------------------------------------
 
@@ -593,7 +551,3 @@ def test_springs_between_particle_ids_in_the_implicit_driver() -> None:
     assert np.linalg.norm(state.positions[1] - state.positions[0]) == pytest.approx(0.3, abs=1e-3)
 
 
-def test_neighbour_pairs_with_no_pair_is_empty() -> None:
-    pts = np.array([[0.0, 0.0, 0.0], [10.0, 0.0, 0.0], [0.0, 10.0, 0.0]])
-    pairs = P.neighbour_pairs(pts, 0.5)
-    assert pairs.shape == (0, 2)

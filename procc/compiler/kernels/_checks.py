@@ -12,6 +12,16 @@ FloatArray = NDArray[np.float64]
 Vec3 = Sequence[float] | NDArray[np.float64]
 
 
+def points3(name: str, value: object, *, check_finite: bool = True) -> FloatArray:
+    """An ``(N, 3)`` float64 array of points (NaN and infinities refused unless told)."""
+    arr = np.asarray(value, dtype=np.float64)
+    if arr.ndim != 2 or arr.shape[1] != 3:
+        raise ValueError(f"{name} must have shape (N, 3), got {arr.shape}")
+    if check_finite and not np.all(np.isfinite(arr)):
+        raise ValueError(f"{name} contains NaN or infinite values")
+    return arr
+
+
 def vec3(name: str, value: Vec3) -> FloatArray:
     arr = np.asarray(value, dtype=np.float64)
     if arr.shape != (3,) or not np.all(np.isfinite(arr)):

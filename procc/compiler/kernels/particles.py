@@ -24,7 +24,8 @@ import numpy.typing as npt
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-from procc.compiler.kernels._checks import finite, nonneg, positive, unit3, vec3
+from procc.compiler.kernels._checks import finite, nonneg, points3, positive, unit3, vec3
+from procc.compiler.kernels.neighbours import neighbour_pairs
 
 FloatArray = npt.NDArray[np.float64]
 IntArray = npt.NDArray[np.int64]
@@ -47,21 +48,12 @@ _TINY = 1e-300
 
 
 
-def _points(name: str, value: npt.ArrayLike, *, check_finite: bool = True) -> FloatArray:
-    arr = np.asarray(value, dtype=np.float64)
-    if arr.ndim != 2 or arr.shape[1] != 3:
-        raise ValueError(f"{name} must have shape (N, 3), got {arr.shape}")
-    if check_finite and not np.all(np.isfinite(arr)):
-        raise ValueError(f"{name} contains NaN or infinite values")
-    return arr
-
-
 def _state(
     x: npt.ArrayLike, v: npt.ArrayLike, *, check_finite: bool = False
 ) -> tuple[FloatArray, FloatArray]:
     """Validated ``(N, 3)`` float64 views; the per-step callers skip the O(N) finiteness scan."""
-    xa = _points("positions", x, check_finite=check_finite)
-    va = _points("velocities", v, check_finite=check_finite)
+    xa = points3("positions", x, check_finite=check_finite)
+    va = points3("velocities", v, check_finite=check_finite)
     if xa.shape != va.shape:
         raise ValueError(f"positions {xa.shape} and velocities {va.shape} differ in shape")
     return xa, va
@@ -1370,7 +1362,7 @@ def sample_cone(axis: Vec3, half_angle_deg: float, n: int, rng: np.random.Genera
 def _mesh_arrays(vertices: npt.ArrayLike | None, faces: npt.ArrayLike | None) -> tuple[FloatArray, IntArray]:
     if vertices is None or faces is None:
         raise ValueError("mesh emitter needs vertices (V, 3) and faces (F, 3)")
-    verts = _points("mesh vertices", vertices)
+    verts = points3("mesh vertices", vertices)
     tris = np.asarray(faces, dtype=np.int64)
     if tris.ndim != 2 or tris.shape[1] != 3 or tris.shape[0] == 0:
         raise ValueError(f"mesh faces must have shape (F, 3) with F > 0, got {tris.shape}")
@@ -1761,198 +1753,6 @@ class _Impacts:
 # --------------------------------------------------------------------------------------------
 # neighbours and particle-particle collisions
 # --------------------------------------------------------------------------------------------
-
-_HALF_OFFSETS = np.array(
-    [(dx, dy, dz) for dz in (-1, 0, 1) for dy in (-1, 0, 1) for dx in (-1, 0, 1) if (dz, dy, dx) > (0, 0, 0)],
-    dtype=np.int64,
-)
-_CHUNK = 1 << 15
-
-
-def _compress_gaps(cells: IntArray) -> IntArray:
-    """Renumber one axis of occupied cells, keeping neighbours adjacent and gaps as gaps of 2."""
-    values, inverse = np.unique(cells, return_inverse=True)
-    step = np.minimum(np.diff(values), 2)
-    return np.concatenate([[0], np.cumsum(step)])[inverse]
-
-
-def _cell_keys(cols: FloatArray, radius: float) -> tuple[IntArray, IntArray, FloatArray]:
-    """Linear keys of the cells (side ``radius``, one empty cell of padding), key strides and
-    the ``(3, N)`` fractional position of each point inside its cell.
-
-    ``cols`` is ``(3, N)``.  Axes too fine for 64-bit keys are renumbered by
-    :func:`_compress_gaps`, which keeps adjacency.
-    """
-    scaled = [(c - c.min()) * (1.0 / radius) for c in cols]
-    cells = [np.floor(c).astype(np.int64) for c in scaled]
-    frac = np.stack([c - cell for c, cell in zip(scaled, cells)])
-    dims = [int(c.max()) + 3 for c in cells]
-    if float(dims[0]) * dims[1] * dims[2] > 2.0**62:
-        cells = [_compress_gaps(c) for c in cells]
-        dims = [int(c.max()) + 3 for c in cells]
-        if float(dims[0]) * dims[1] * dims[2] > 2.0**62:
-            raise ValueError("neighbour grid too fine for 64-bit cell keys; increase the radius")
-    strides = np.array([1, dims[0], dims[0] * dims[1]], dtype=np.int64)
-    keys = (cells[0] + 1) + strides[1] * (cells[1] + 1) + strides[2] * (cells[2] + 1)
-    return keys, strides, frac
-
-
-def _sort_by_cell(keys: IntArray) -> IntArray:
-    """Permutation sorting points by cell key, ties by index (stable, machine independent)."""
-    n = keys.size
-    if int(keys.max()) < (2**62) // max(n, 1):
-        return np.argsort(keys * n + np.arange(n, dtype=np.int64))
-    return np.argsort(keys, kind="stable")
-
-
-def neighbour_pairs(
-    positions: npt.ArrayLike,
-    radius: float,
-    *,
-    max_candidates: int = 500_000_000,
-    max_pairs: int = 100_000_000,
-) -> IntArray:
-    """All pairs of points closer than ``radius``, found with a uniform grid (cell list).
-
-    Points are sorted by the key of their cell (cell side = ``radius``); each occupied cell is
-    compared with itself and its 13 "forward" neighbour cells, so every pair is generated
-    exactly once.  Candidates are produced in fixed-size chunks (a loop over chunks, not
-    points) so the temporaries stay in cache.
-
-    Parameters
-    ----------
-    positions : ``(N, 3)`` points.
-    radius : search radius (``> 0``); pairs with distance ``< radius`` are returned.
-    max_candidates : limit on candidate pairs examined (time guard).
-    max_pairs : limit on the pairs returned (memory guard).
-
-    Returns
-    -------
-    pairs : ``(P, 2)`` int64 with ``i < j`` in each row, in a deterministic order (grouped by
-        cell offset, not sorted); the array is column-major so ``pairs[:, 0]`` is contiguous.
-    """
-    pts = _points("positions", positions)
-    r = positive("neighbour radius", radius)
-    n = pts.shape[0]
-    if n < 2:
-        return np.zeros((0, 2), dtype=np.int64)
-    cols = np.ascontiguousarray(pts.T)
-    keys, strides, frac = _cell_keys(cols, r)
-    order = _sort_by_cell(keys)
-    skeys = keys[order]
-    sorted_cols = np.stack([c.take(order) for c in cols])
-    # squared distance (in cell units) from each point to the low and high faces of its cell
-    to_low = np.stack([f.take(order) ** 2 for f in frac])
-    to_high = np.stack([(1.0 - f.take(order)) ** 2 for f in frac])
-    new_cell = np.empty(n, dtype=bool)
-    new_cell[0] = True
-    np.not_equal(skeys[1:], skeys[:-1], out=new_cell[1:])
-    first = np.flatnonzero(new_cell)
-    counts = np.diff(np.append(first, n))
-    cell_of = np.cumsum(new_cell) - 1
-    me = np.arange(n, dtype=np.int64)
-    lookup = _CellLookup(skeys, first, counts, cell_of, int(strides[2]) * int(skeys.max() // strides[2] + 2))
-    out_i: list[IntArray] = []
-    out_j: list[IntArray] = []
-    examined = found = 0
-    for k in range(_HALF_OFFSETS.shape[0] + 1):
-        if k == 0:  # own cell: only the later points of the cell
-            start, count = me + 1, (first + counts)[cell_of] - me - 1
-        else:
-            offset = _HALF_OFFSETS[k - 1]
-            start, count = lookup.neighbours(int(offset @ strides))
-            _prune_far_cells(count, offset, to_low, to_high)
-        examined += int(count.sum())
-        if examined > max_candidates:
-            raise ValueError(
-                f"neighbour search would examine more than max_candidates={max_candidates} candidate pairs "
-                f"({n} points, radius {r:g}); use a smaller radius"
-            )
-        for i, j in _scan_offset(sorted_cols, order, start, count, r * r):
-            found += i.size
-            if found > max_pairs:
-                raise ValueError(f"more than max_pairs={max_pairs} neighbour pairs within radius {r:g}")
-            out_i.append(i)
-            out_j.append(j)
-    if not out_i:                       # no two points are near each other
-        return np.zeros((0, 2), dtype=np.int64)
-    return np.stack([np.concatenate(out_i), np.concatenate(out_j)]).T
-
-
-class _CellLookup:
-    """Start and size of the cell with a given key, for every point: a dense table over all
-    keys when the grid is small (one gather per lookup), binary search over the occupied
-    cells otherwise."""
-
-    def __init__(
-        self, skeys: IntArray, first: IntArray, counts: IntArray, cell_of: IntArray, key_range: int
-    ) -> None:
-        self.skeys, self.first, self.counts, self.cell_of = skeys, first, counts, cell_of
-        self.dense = key_range <= max(4 * skeys.size, 1 << 20)
-        if self.dense:
-            self.start_of = np.zeros(key_range, dtype=np.int64)
-            self.count_of = np.zeros(key_range, dtype=np.int64)
-            self.start_of[skeys[first]] = first
-            self.count_of[skeys[first]] = counts
-
-    def neighbours(self, shift: int) -> tuple[IntArray, IntArray]:
-        """Per point: start and size of the cell at its key + ``shift`` (size 0 if empty)."""
-        if self.dense:
-            target = self.skeys + shift
-            return self.start_of.take(target), self.count_of.take(target)
-        ukeys = self.skeys[self.first]
-        target = ukeys + shift
-        pos = np.searchsorted(ukeys, target).clip(0, ukeys.size - 1)
-        hit = ukeys[pos] == target
-        return np.where(hit, self.first[pos], 0)[self.cell_of], np.where(hit, self.counts[pos], 0)[
-            self.cell_of
-        ]
-
-
-def _prune_far_cells(count: IntArray, offset: IntArray, to_low: FloatArray, to_high: FloatArray) -> None:
-    """Zero ``count`` (in place) for points farther than one cell side from an edge/corner neighbour cell."""
-    if np.count_nonzero(offset) < 2:
-        return
-    gap = np.zeros(count.size)
-    for axis, o in enumerate(offset):
-        if o:
-            gap += to_high[axis] if o > 0 else to_low[axis]
-    count[gap >= 1.0] = 0
-
-
-def _scan_offset(
-    sorted_cols: FloatArray, order: IntArray, start: IntArray, count: IntArray, r2: float
-) -> list[tuple[IntArray, IntArray]]:
-    """Close pairs between each (sorted) point ``p`` and the points ``start[p] : start[p] + count[p]``.
-
-    The candidates of all points are numbered consecutively and processed in chunks of
-    ``_CHUNK``; returns original-index pairs ``(min, max)`` per chunk.
-    """
-    end = np.cumsum(count)
-    begin = end - count
-    shift = begin - start
-    total = int(end[-1])
-    ramp = np.arange(_CHUNK, dtype=np.int64)
-    me = np.arange(count.size, dtype=np.int64)
-    out = []
-    for lo in range(0, total, _CHUNK):
-        hi = min(lo + _CHUNK, total)
-        p0 = int(np.searchsorted(end, lo, "right"))
-        p1 = int(np.searchsorted(begin, hi, "left"))
-        take = np.minimum(end[p0:p1], hi) - np.maximum(begin[p0:p1], lo)
-        a = np.repeat(me[p0:p1], take)
-        b = ramp[: hi - lo] + (lo - np.repeat(shift[p0:p1], take))
-        dist2 = np.zeros(hi - lo)
-        for c in sorted_cols:
-            diff = c.take(a)
-            diff -= c.take(b)
-            diff *= diff
-            dist2 += diff
-        close = dist2 < r2
-        i, j = order.take(a[close]), order.take(b[close])
-        out.append((np.minimum(i, j), np.maximum(i, j)))
-    return out
-
 
 def _matching(pairs: IntArray, n: int) -> BoolArray:
     """Pairs that are the lowest-numbered pair of both their particles (a matching)."""

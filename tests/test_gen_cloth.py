@@ -181,7 +181,7 @@ def test_too_many_vertices_names_the_flag(tmp_path: Path) -> None:
     ("grid 10 x 6\n  pin middle", "unknown pin name 'middle'", 3),
     ("grid 10 x 6\n  force turbulence 1", "gravity, drag and wind, not turbulence", 3),
     ("grid 10 x 6\n  integrator implict", "did you mean 'implicit'", 3),
-    ("grid 10 x 6\n  collide self", "cloth self-collision is not simulated", 3),
+    ("grid 10 x 6\n  collide self { kill on }", "self-collision takes radius only, not kill", 3),
     ("grid 10 x 6\n  collide sphere([0, 0, 0], 1) { restitution 0.5 }", "friction only", 3),
     ("grid 1 x 6", "at least 2 x 2", 2),
     ("spacing 0.1", "needs a grid", 1),
@@ -359,3 +359,39 @@ def test_gas_pressure_forces_sum_to_zero_and_grow_the_volume() -> None:
 def test_pressure_errors(tmp_path: Path, body: str, message: str) -> None:
     with pytest.raises(ProcError, match=message):
         procc.build(_write(tmp_path, _cloth(body + "\n  integrator implicit  duration 0.1")))
+
+
+FOLD = _cloth("""
+  grid 14 x 14  spacing 0.05  at [-0.325, 0.7, 0]
+  force gravity [0, -9.81, 0]
+  SELF
+  integrator implicit  dt 1/120  duration 1.2""")
+
+
+def _two_sheets(self_collision: float | None) -> np.ndarray:
+    """Two round sheets, one 0.1 above the other, dropped on the floor: final heights (2, V)."""
+    from procc.compiler.kernels import cloth as C
+    v, f = C.disc_mesh(0.3, 6)
+    verts = np.concatenate([v + [0, 0.05, 0], v + [0.02, 0.15, 0.01]])
+    faces = np.concatenate([f, f + len(v)])
+    spec = C.ClothSpec(mesh_vertices=verts, mesh_faces=faces, mass=0.002, structural=200,
+                       bend=0.5, damping=0.2, obstacles=(C.PlaneObstacle(friction=0.3),),
+                       self_collision=self_collision, dt=1 / 120, duration=0.8)
+    x = C.simulate_cloth(spec, np.random.default_rng(0)).positions.reshape(2, -1, 3)
+    return x[..., 1]
+
+
+def test_self_collision_keeps_a_sheet_from_falling_through_another() -> None:
+    free = _two_sheets(None)                     # without it the upper sheet passes through
+    np.testing.assert_allclose(free[1], free[0], atol=2e-3)
+    y = _two_sheets(0.03)
+    assert np.all(y[0] < 0.005)                  # the lower sheet lies on the floor
+    assert np.median(y[1]) > 0.027 and y[1].min() > 0.02   # the upper one on top of it
+
+
+def test_self_collision_radius_defaults_to_most_of_an_edge(tmp_path: Path) -> None:
+    ev = procc.evaluator(_write(tmp_path, FOLD.replace("SELF", "collide self")
+                                .replace("duration 1.2", "duration 0.05")))
+    assert ev.built["c"].extra["spec"].self_collision == pytest.approx(0.6 * 0.05)
+    with pytest.raises(ProcError, match="self-collision takes radius only, not friction"):
+        procc.build(_write(tmp_path, FOLD.replace("SELF", "collide self { friction 1 }")))

@@ -1688,14 +1688,14 @@ def _cloth_obstacles(ctx: GenContext, p: Props, ents: list[Entry]) -> tuple[Any,
             continue
         name, b, span = _collide_shape(p, ent)
         body = Props(ent.block, p.resolver, p.rng, ent.span)
-        for bad in ("restitution", "kill", "radius"):
-            if body.has(bad):
-                raise EvalError(f"a cloth collision takes friction only, not {bad}",
-                                body.item(bad).span)
+        takes = "radius" if name == "self" else "friction"
+        for bad in ("restitution", "kill", "radius", "friction"):
+            if bad != takes and body.has(bad):
+                what = "cloth self-collision" if name == "self" else "a cloth collision"
+                raise EvalError(f"{what} takes {takes} only, not {bad}", body.item(bad).span)
         fr = body.num("friction", 0.0, lo=0.0)
         if name == "self":
-            raise EvalError("cloth self-collision is not simulated", span,
-                            hint="collide with sphere(center, radius) or plane(normal, offset)")
+            continue                      # read by _cloth_self
         if name == "terrain":
             out.append(_terrain_collider(ctx, b["object"], span, 0.0, fr, False))
         elif name == "plane":
@@ -1707,6 +1707,19 @@ def _cloth_obstacles(ctx: GenContext, p: Props, ents: list[Entry]) -> tuple[Any,
             out.append(C.SphereObstacle(_vec(b, "center", span, "sphere"),
                                         _num(b, "radius", span, "sphere"), fr))
     return tuple(out)
+
+
+def _cloth_self(p: Props, ents: list[Entry], edge: float) -> float | None:
+    """``collide self { radius r }``: the thickness kept between unjoined vertices (default
+    0.6 of the mean edge length ``edge``), or None."""
+    out = None
+    for ent in ents:
+        if ent.key != "collide" or not ent.args or not (
+                isinstance(ent.args[0], ast.Name) and ent.args[0].dotted == "self"):
+            continue
+        body = Props(ent.block, p.resolver, p.rng, ent.span)
+        out = body.num("radius", 0.6 * edge, lo=0.0, lo_open=True)
+    return out
 
 
 def read_cloth(ctx: GenContext) -> tuple[C.ClothSpec, list[Entry]]:
@@ -1752,6 +1765,7 @@ def read_cloth(ctx: GenContext) -> tuple[C.ClothSpec, list[Entry]]:
         origin=tuple(float(c) for c in p.vec("at", (0.0, 0.0, 0.0))),
         u_axis=tuple(float(c) for c in u), v_axis=tuple(float(c) for c in v),
         pins=_pins(p, ents, nx, ny), **common)
+    spec = dataclasses.replace(spec, self_collision=_cloth_self(p, ents, spec.spacing))
     return spec, ents
 
 
@@ -1872,7 +1886,10 @@ def _read_mesh_cloth(ctx: GenContext, ents: list[Entry], name: str) -> C.ClothSp
             raise EvalError(f"'{key}' belongs to a grid cloth; this cloth has a shape",
                             p.item(key).span)
     verts, faces = _cloth_mesh(ctx, name)
+    edges = np.concatenate([verts[faces[:, k]] - verts[faces[:, (k + 1) % 3]] for k in range(3)])
+    edge = float(np.linalg.norm(edges, axis=1).mean())
     return C.ClothSpec(mesh_vertices=verts, mesh_faces=faces,
+                       self_collision=_cloth_self(p, ents, edge),
                        pin_vertices=_mesh_pins(p, ents, verts, faces),
                        pressure=p.num("pressure", 0.0, lo=0.0),
                        **_cloth_common(ctx, ents, name))

@@ -32,6 +32,7 @@ from scipy.spatial import cKDTree
 
 from procc.compiler.kernels._checks import nonneg, positive, unit3, vec3
 from procc.compiler.kernels.heightfield import HeightfieldCollider
+from procc.compiler.kernels.neighbours import neighbour_pairs
 
 from procc.compiler.kernels.particles import solve_spd, spring_blocks
 
@@ -177,6 +178,11 @@ class ClothSpec:
         outward normal with ``p · A``, a third to each vertex (a balloon).  0: none.
     obstacles : spheres, planes and terrains (heightfields).
     collision_margin : thickness kept between cloth and obstacles.
+    self_collision : thickness kept between vertices of the cloth that no spring joins
+        (vertex–vertex proximity, found on the neighbour grid every sub-step), or ``None``
+        for no self-collision.  It should be below the rest distance of such vertices (about
+        twice the spacing on a grid); ~0.6 of the edge length keeps a vertex from slipping
+        through a triangle.
     stretch_limit : largest structural strain allowed (Provot 1995), ``None`` for no limit.
     stretch_iterations : Gauss–Newton iteration cap of the stretch limiter.
     integrator : ``implicit`` | ``explicit`` (symplectic Euler) | ``verlet`` | ``xpbd``.
@@ -219,6 +225,7 @@ class ClothSpec:
     pressure: float = 0.0
     obstacles: tuple[Obstacle, ...] = ()
     collision_margin: float = 1e-3
+    self_collision: float | None = None
     stretch_limit: float | None = 0.1
     stretch_iterations: int = 20
     integrator: ClothIntegrator | str = ClothIntegrator.IMPLICIT
@@ -923,6 +930,60 @@ class ClothModel:
         edge = float(s.rest[s.structural].max()) if np.any(s.structural) else 0.0
         return curv * edge**2 / 4.0
 
+    def collide_self(self, x: FloatArray, v: FloatArray, iterations: int = 3) -> None:
+        """Push apart vertices that no spring joins until they are ``self_collision`` apart
+        along their surfaces' normal (pairs within 1.5 times that distance are looked at),
+        and remove their approaching relative velocity (inelastic contact), in place;
+        mass-weighted, so pinned vertices do not move and momentum is kept."""
+        thick = self.spec.self_collision
+        if thick is None or self.n < 2:
+            return
+        if not hasattr(self, "_spring_keys"):
+            pr = np.sort(self.springs.pairs, axis=1)
+            self._spring_keys = np.unique(pr[:, 0] * self.n + pr[:, 1])
+        w = self.inv_mass
+        for _ in range(iterations):
+            pairs = neighbour_pairs(x, 1.5 * thick)    # thickness is measured along the normal
+            if pairs.size == 0:
+                return
+            keys = pairs[:, 0] * self.n + pairs[:, 1]
+            pos = np.searchsorted(self._spring_keys, keys).clip(0, max(self._spring_keys.size - 1, 0))
+            joined = self._spring_keys[pos] == keys if self._spring_keys.size else np.zeros(keys.size, bool)
+            pairs = pairs[~joined]
+            i, j = pairs[:, 0], pairs[:, 1]
+            wsum = w[i] + w[j]
+            pairs_ok = wsum > 0.0
+            i, j, wsum = i[pairs_ok], j[pairs_ok], wsum[pairs_ok]
+            if i.size == 0:
+                return
+            d = x[j] - x[i]
+            dist = np.sqrt(np.einsum("ij,ij->i", d, d))
+            # contact normal: the two vertices' surface normals (aligned, averaged), so that
+            # stacked layers push each other apart across the layers, not sideways; along the
+            # line between them where the surfaces cross at a steep angle
+            vn_ = vertex_normals(x, self.faces, np.array([0.0, 1.0, 0.0]))
+            ni, nj = vn_[i], vn_[j]
+            nj = nj * np.where(np.einsum("ij,ij->i", ni, nj) < 0.0, -1.0, 1.0)[:, None]
+            n = ni + nj
+            norm = np.sqrt(np.einsum("ij,ij->i", n, n))
+            line = d / np.where(dist > _TINY, dist, 1.0)[:, None]
+            line[dist <= _TINY] = (0.0, 1.0, 0.0)
+            n = np.where((norm > 1.0)[:, None], n / np.where(norm > _TINY, norm, 1.0)[:, None], line)
+            along = np.einsum("ij,ij->i", d, n)
+            n = n * np.where(along < 0.0, -1.0, 1.0)[:, None]      # from i towards j
+            gap = np.abs(along)
+            push = (np.maximum(thick - gap, 0.0) / wsum)[:, None] * n
+            vn = np.einsum("ij,ij->i", v[j] - v[i], n)
+            dv = (np.minimum(vn, 0.0) / wsum)[:, None] * n
+            count = np.bincount(np.concatenate([i, j]), minlength=self.n).astype(np.float64)
+            scale = 1.0 / np.maximum(count, 1.0)
+            dx = self._scatter(np.concatenate([i, j]), np.concatenate([-w[i, None] * push,
+                                                                       w[j, None] * push]))
+            dvel = self._scatter(np.concatenate([i, j]), np.concatenate([w[i, None] * dv,
+                                                                         -w[j, None] * dv]))
+            x += dx * scale[:, None]
+            v += dvel * scale[:, None]
+
     def collide(self, x: FloatArray, v: FloatArray) -> None:
         """Project vertices out of the obstacles and remove their inward velocity (in place)."""
         margin = self.spec.collision_margin
@@ -1039,6 +1100,8 @@ def _validate(spec: ClothSpec) -> tuple[FloatArray, IntArray] | None:
         if init.shape not in init_shapes or not np.all(np.isfinite(init)):
             shapes = " or ".join(str(sh) for sh in init_shapes)
             raise ValueError(f"initial positions must be a finite {shapes} array")
+    if spec.self_collision is not None:
+        positive("self-collision thickness", spec.self_collision)
     for ob in spec.obstacles:
         nonneg("obstacle friction", ob.friction)
         if isinstance(ob, SphereObstacle):
@@ -1232,6 +1295,7 @@ def _post_step(model: ClothModel, st: _State, h: float, t: float) -> None:
         limited = model.limit_stretch(st.x)
         st.v += (limited - st.x) / h
         st.x = limited
+    model.collide_self(st.x, st.v)
     model.collide(st.x, st.v)
     if not np.all(np.isfinite(st.x)) or model.max_strain(st.x) > 1e3:
         raise ValueError(

@@ -170,6 +170,7 @@ class _Ctx:
     decl_textured: dict[str, bool] = field(default_factory=dict)
     empty_decls: set[str] = field(default_factory=set)
     inline: dict[str, _Body | None] = field(default_factory=dict)   # single-use, written in place
+    tubes: bool = False          # write cone batches as mesh2 tubes (a much-instanced declaration)
     owners: list[str] = field(default_factory=list)
 
 
@@ -391,8 +392,16 @@ def emit_cone_batch(s: ir.ConeBatch, ctx: _Ctx, material: str | None) -> _Body |
     parts = []
     for k, name in enumerate(s.materials):
         sel = plan.material == k
-        text, count = _cone_rows(starts[sel], ends[sel], r_start[sel], r_end[sel], plan.tol)
         jsel = plan.joint_material == k
+        if ctx.tubes:
+            mesh = _tube_mesh(starts[sel], ends[sel], r_start[sel], r_end[sel],
+                              joint_at[jsel], joint_r[jsel])
+            body = emit_mesh(mesh, ctx, name) if mesh is not None else None
+            if body is not None:
+                parts.append(_group_part(_obj("mesh2", body.inner, ""), 1,
+                                         _texture(ctx, name) if name else None))
+            continue
+        text, count = _cone_rows(starts[sel], ends[sel], r_start[sel], r_end[sel], plan.tol)
         if np.any(jsel):
             spheres = _fill("sphere{<#,#,#>,#}", np.concatenate(
                 [joint_at[jsel], joint_r[jsel, None]], axis=1))
@@ -552,6 +561,59 @@ def _round_sig(r: np.ndarray, digits: int = 5) -> np.ndarray:
     mag = np.where(r > 0, r, 1.0)
     q = 10.0 ** (np.floor(np.log10(mag)) - (digits - 1))
     return np.where(r > 0, np.round(r / q) * q, 0.0)
+
+
+_TUBE_SIDES = 8              # sides of a mesh tube; joints are spheres of 8 x 4 facets
+
+
+def _tube_mesh(a: np.ndarray, b: np.ndarray, r0: np.ndarray, r1: np.ndarray,
+               joint_at: np.ndarray, joint_r: np.ndarray) -> ir.Mesh | None:
+    """Segments (P,) as open 8-sided frusta with smooth radial normals, plus a low-poly sphere
+    at every joint (J,), as one triangle mesh; None when there is nothing."""
+    k = _TUBE_SIDES
+    theta = 2.0 * np.pi * np.arange(k) / k
+    cos, sin = np.cos(theta), np.sin(theta)
+    verts, norms, faces = [], [], []
+    if len(a):
+        u = b - a
+        u /= np.linalg.norm(u, axis=1, keepdims=True)
+        helper = np.where((np.abs(u[:, 0]) < 0.9)[:, None], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0])
+        p = np.cross(u, helper)
+        p /= np.linalg.norm(p, axis=1, keepdims=True)
+        q = np.cross(u, p)
+        radial = cos[None, :, None] * p[:, None, :] + sin[None, :, None] * q[:, None, :]
+        ring0 = a[:, None, :] + r0[:, None, None] * radial          # (P, k, 3)
+        ring1 = b[:, None, :] + r1[:, None, None] * radial
+        verts.append(np.concatenate([ring0, ring1], axis=1).reshape(-1, 3))
+        norms.append(np.concatenate([radial, radial], axis=1).reshape(-1, 3))
+        base = (2 * k * np.arange(len(a)))[:, None]
+        j = np.arange(k)[None, :]
+        j1 = (j + 1) % k
+        tri = np.stack([np.stack([base + j, base + j1, base + k + j], -1),
+                        np.stack([base + k + j, base + j1, base + k + j1], -1)], axis=2)
+        faces.append(tri.reshape(-1, 3))
+    if len(joint_at):
+        lat = np.pi * np.arange(1, 4) / 4                            # 3 rings between poles
+        ring = np.stack([np.sin(lat)[:, None] * cos, np.cos(lat)[:, None] * np.ones(k),
+                         np.sin(lat)[:, None] * sin], axis=-1).reshape(-1, 3)
+        unit = np.concatenate([[[0.0, 1.0, 0.0]], ring, [[0.0, -1.0, 0.0]]])   # (3k + 2, 3)
+        m = unit.shape[0]
+        j = np.arange(k)
+        j1 = (j + 1) % k
+        top = np.stack([np.zeros(k, int), 1 + j1, 1 + j], -1)
+        bands = [np.concatenate([np.stack([1 + r * k + j, 1 + r * k + j1, 1 + (r + 1) * k + j], -1),
+                                 np.stack([1 + (r + 1) * k + j, 1 + r * k + j1,
+                                           1 + (r + 1) * k + j1], -1)]) for r in range(2)]
+        bottom = np.stack([1 + 2 * k + j, 1 + 2 * k + j1, np.full(k, m - 1)], -1)
+        cell = np.concatenate([top] + bands + [bottom])
+        offset = sum(len(v) for v in verts)
+        verts.append((joint_at[:, None, :] + joint_r[:, None, None] * unit[None]).reshape(-1, 3))
+        norms.append(np.broadcast_to(unit, (len(joint_at), m, 3)).reshape(-1, 3))
+        faces.append((offset + m * np.arange(len(joint_at))[:, None, None] + cell[None]).reshape(-1, 3))
+    if not verts:
+        return None
+    return ir.Mesh(np.concatenate(verts), np.concatenate(faces).astype(np.int32),
+                   np.concatenate(norms), solid=False)
 
 
 def _cone_rows(a: np.ndarray, b: np.ndarray, r0: np.ndarray, r1: np.ndarray,
@@ -806,27 +868,33 @@ def _materials(scene: ir.Scene, ctx: _Ctx) -> list[str]:
 
 
 INLINE_MIN = 2000   # primitives from which a single-use declaration is written in place
+TUBES_FROM_USES = 8  # a declaration used this often writes its cone batches as mesh2 tubes
 
 
 def _uses(scene: ir.Scene) -> dict[str, int]:
-    """How often each declaration is used (a Ref once, an InstanceBatch once per instance)."""
-    counts: dict[str, int] = {}
+    """How many copies of each declaration the scene makes: a Ref is one, an InstanceBatch one
+    per instance, and a use inside another declaration counts once per copy of that one."""
 
-    def walk(shape: ir.Shape) -> None:
+    def refs(shape: ir.Shape, out: dict[str, int]) -> dict[str, int]:
         if isinstance(shape, ir.Placed):
-            walk(shape.shape)
+            refs(shape.shape, out)
         elif isinstance(shape, (ir.Group, ir.Csg)):
             for c in shape.children:
-                walk(c)
+                refs(c, out)
         elif isinstance(shape, ir.Ref):
-            counts[shape.name] = counts.get(shape.name, 0) + 1
+            out[shape.name] = out.get(shape.name, 0) + 1
         elif isinstance(shape, ir.InstanceBatch):
-            counts[shape.ref] = counts.get(shape.ref, 0) + max(len(shape.transforms), 2)
+            out[shape.ref] = out.get(shape.ref, 0) + max(len(shape.transforms), 2)
+        return out
 
+    counts: dict[str, int] = {}
     for p in scene.objects:
-        walk(p)
-    for p in scene.declarations.values():
-        walk(p)
+        refs(p, counts)
+    # a declaration only refers to earlier ones: settle the users first
+    for name, p in reversed(list(scene.declarations.items())):
+        copies = counts.get(name, 0)
+        for inner, k in refs(p, {}).items():
+            counts[inner] = counts.get(inner, 0) + k * copies
     return counts
 
 
@@ -846,11 +914,17 @@ def _primitives(shape: ir.Shape) -> int:
 def _declarations(scene: ir.Scene, ctx: _Ctx) -> list[str]:
     """``#declare`` every declaration, except a large one used exactly once: POV-Ray copies a
     declared union of primitives on every use, which for a 100 000-cone tree costs a fifth of
-    its parse time, so that one is written where it is used (as ``object { … }``)."""
+    its parse time, so that one is written where it is used (as ``object { … }``).  For the
+    same reason a declaration used ``TUBES_FROM_USES`` times or more (the plants of an
+    ecosystem) writes its branches as ``mesh2`` tubes, whose triangles every copy shares."""
     uses = _uses(scene)
     out = []
     for name, placed in scene.declarations.items():
-        done = _placed(placed, ctx, None, top=False)
+        ctx.tubes = uses.get(name, 0) >= TUBES_FROM_USES
+        try:
+            done = _placed(placed, ctx, None, top=False)
+        finally:
+            ctx.tubes = False
         if done is None:
             ctx.empty_decls.add(name)
             continue

@@ -536,3 +536,37 @@ def test_batch_coordinates_are_written_short_but_within_the_tolerance() -> None:
     ext = np.linalg.norm(np.ptp(np.concatenate([batch.starts, batch.ends]), axis=0))
     assert np.abs(starts - batch.starts[: len(starts)]).max() <= 2e-4 * ext / 20
     assert max(len(c) for row in rows for c in row.split(",")) <= 8
+
+
+@pytest.mark.parametrize("copies", [2, 8])
+def test_a_much_instanced_declaration_writes_its_branches_as_shared_mesh_tubes(copies: int) -> None:
+    """POV-Ray shares a mesh's triangles between copies but copies a union of cones."""
+    from procc.backends.pov import TUBES_FROM_USES
+    assert TUBES_FROM_USES == 8
+    batch = _random_walk(40)
+    plant = ir.Placed(ir.Group((ir.Placed(batch, material="red"),)))
+    transforms = np.stack([np.eye(4)] * copies)
+    text = emit_pov(scene(ir.Placed(ir.InstanceBatch("plant", transforms)),
+                          declarations={"plant": plant}))
+    if copies == 2:
+        assert text.count("cylinder{") + text.count("cone{") == 40 and "mesh2" not in text
+        return
+    assert "cylinder{" not in text and "cone{" not in text and text.count("mesh2") == 1
+    block = re.search(r"vertex_vectors \{\s*(\d+),([^}]*)\}", text)
+    verts = np.array([[float(c) for c in v.split(",")]
+                      for v in re.findall(r"<([^>]*)>", block.group(2))])
+    assert len(verts) == int(block.group(1))
+    # every tube vertex lies on the surface of its segment's cone (8 per ring, 2 rings each)
+    rings = verts[: 16 * 40].reshape(40, 2, 8, 3)
+    for end, pts, radii in ((0, batch.starts, batch.r_start), (1, batch.ends, batch.r_end)):
+        dist = np.linalg.norm(rings[:, end] - pts[:, None], axis=2)
+        np.testing.assert_allclose(dist, np.repeat(radii[:, None], 8, axis=1), rtol=1e-3, atol=1e-4)
+
+
+def test_copies_through_a_declaration_count_for_the_ones_it_uses() -> None:
+    from procc.backends.pov import _uses
+    inner = ir.Placed(_random_walk(5))
+    outer = ir.Placed(ir.Group((ir.Placed(ir.Ref("inner")), ir.Placed(ir.Ref("inner")))))
+    sc = scene(ir.Placed(ir.InstanceBatch("outer", np.stack([np.eye(4)] * 5))),
+               declarations={"inner": inner, "outer": outer})
+    assert _uses(sc) == {"outer": 5, "inner": 10}

@@ -388,10 +388,15 @@ def emit_cone_batch(s: ir.ConeBatch, ctx: _Ctx, material: str | None) -> _Body |
     plan = _cone_plan(a, b, r0, r1, mi, s.joints)
     starts, ends = _snap(plan.starts, plan.tol), _snap(plan.ends, plan.tol)
     r_start, r_end = _round_sig(plan.r_start), _round_sig(plan.r_end)
+    # a primitive shorter than the rounding grid collapses to a point: POV-Ray refuses those
+    # (its joint sphere, if any, stays)
+    seen = np.any(starts != ends, axis=1)
+    starts, ends, r_start, r_end = starts[seen], ends[seen], r_start[seen], r_end[seen]
+    prim_material = plan.material[seen]
     joint_at, joint_r = _snap(plan.joint_at, plan.tol), _round_sig(plan.joint_r)
     parts = []
     for k, name in enumerate(s.materials):
-        sel = plan.material == k
+        sel = prim_material == k
         jsel = plan.joint_material == k
         if ctx.tubes:
             mesh = _tube_mesh(starts[sel], ends[sel], r_start[sel], r_end[sel],
@@ -447,6 +452,31 @@ def _point_ids(pts: np.ndarray, lo: np.ndarray, ext: float) -> np.ndarray:
     return np.unique(key, return_inverse=True)[1].reshape(-1)
 
 
+def _break_cycles(prev: np.ndarray) -> np.ndarray:
+    """``prev`` (N,) with every cycle cut at its lowest index.
+
+    Segments shorter than the point grid can continue one another in a loop (a particle
+    resting in place draws such a trail).  Links are one-to-one, so the graph is paths and
+    cycles: after log2(N) + 1 rounds of pointer jumping only the nodes of cycles still have a
+    pointer, and each knows the lowest index of its cycle."""
+    n = prev.size
+    ptr = prev.copy()
+    low = np.arange(n)
+    for _ in range(max(1, math.ceil(math.log2(max(n, 2)))) + 1):
+        act = np.flatnonzero(ptr >= 0)
+        if act.size == 0:
+            return prev
+        p = ptr[act]
+        low[act] = np.minimum(low[act], low[p])
+        ptr[act] = ptr[p]
+    cut = np.flatnonzero((ptr >= 0) & (low == np.arange(n)))
+    if cut.size == 0:
+        return prev
+    out = prev.copy()
+    out[cut] = -1
+    return out
+
+
 def _chains(prev: np.ndarray, length: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Head of every segment's chain and the length along it before the segment (pointer
     jumping over ``prev`` (N,), -1 at heads: log2(longest chain) rounds)."""
@@ -494,7 +524,6 @@ def _cone_plan(a: np.ndarray, b: np.ndarray, r0: np.ndarray, r1: np.ndarray, mi:
     uniq, first = np.unique(end_id, return_index=True)
     first_end[uniq] = first                                   # first segment ending there
     pred = first_end[start_id]
-    pred[pred == np.arange(n)] = -1           # a segment shorter than the grid cell: no loop
     length = np.linalg.norm(b - a, axis=1)
     u = (b - a) / length[:, None]
     has = pred >= 0
@@ -509,7 +538,8 @@ def _cone_plan(a: np.ndarray, b: np.ndarray, r0: np.ndarray, r1: np.ndarray, mi:
     slope = (r1 - r0) / length
     link = straight & (succ[ps] == np.arange(n))
     link &= np.abs(slope - slope[ps]) * (length + length[ps]) <= tol
-    prev = np.where(link, pred, -1)
+    prev = _break_cycles(np.where(link, pred, -1))
+    link = prev >= 0
     head, before = _chains(prev, length)
     nxt = np.full(n, -1, np.int64)
     nxt[prev[link]] = np.flatnonzero(link)

@@ -570,3 +570,28 @@ def test_copies_through_a_declaration_count_for_the_ones_it_uses() -> None:
     sc = scene(ir.Placed(ir.InstanceBatch("outer", np.stack([np.eye(4)] * 5))),
                declarations={"inner": inner, "outer": outer})
     assert _uses(sc) == {"outer": 5, "inner": 10}
+
+
+def test_segments_that_continue_each_other_in_a_loop_are_cut() -> None:
+    """Two tiny segments zig-zagging across a point-grid boundary each continue the other."""
+    from procc.backends.pov import _cone_plan
+    ext = np.sqrt(3.0)
+    s = (2**21 - 2) / ext
+    yb = (1000 + 0.5 - 0.3819660112501051) / s          # a rounding boundary in y
+    x0 = (2000 - 0.3819660112501051 - 0.45) / s
+    step = 1e-7
+    a = np.array([[0, 0, 0], [x0, yb - 1e-14, 0.3], [x0 + step, yb + 1e-14, 0.3]])
+    b = np.array([[1, 1, 1], [x0 + step, yb + 1e-14, 0.3], [x0 + 2 * step, yb - 1e-14, 0.3]])
+    plan = _cone_plan(a, b, np.full(3, 0.01), np.full(3, 0.01), np.zeros(3, np.int64), True)
+    assert 1 <= len(plan.starts) <= 3
+
+
+def test_a_segment_shorter_than_the_rounding_grid_is_not_written_degenerate() -> None:
+    """POV-Ray stops on a cylinder whose two ends are equal."""
+    a = np.array([[0, 0, 0], [5, 5, 5.0]])
+    b = np.array([[10, 0, 0], [5, 5, 5.00002]])
+    batch = ir.ConeBatch(a, b, np.array([0.1, 0.01]), np.array([0.1, 0.01]),
+                         np.zeros(2, np.int32), ("red",), False)
+    text = emit_pov(scene(ir.Placed(batch)))
+    rows = re.findall(r"cylinder\{<([^>]*)>,<([^>]*)>", text)
+    assert rows and all(p != q for p, q in rows)

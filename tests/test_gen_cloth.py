@@ -301,7 +301,7 @@ cloth c {
   springs { structural 300  shear 100  bend 1  damping 0.3 }
   force gravity [0, -9.81, 0]
   collide hills { friction 0.5 }
-  integrator implicit  dt 1/120  duration 1
+  integrator implicit  dt 1/120  duration 2
 }
 place c
 """
@@ -309,7 +309,12 @@ place c
     x = ev.built["c"].extra["cloth"].positions.reshape(-1, 3)
     ground = ev.built["hills"].extra["sampler"].height(x[:, 0], x[:, 2])
     assert np.all(x[:, 1] >= ground - 1e-9)                        # never inside the terrain
-    assert np.median(x[:, 1] - ground) < 0.05                      # lying on it
+    assert np.median(x[:, 1] - ground) < 0.03                      # lying on it
+    # the clearance over the bumps is small: kept only where the ground is convex
+    spec = ev.built["c"].extra["spec"]
+    from procc.compiler.kernels import cloth as C
+    clear = C.ClothModel(spec)._clearance(spec.obstacles[0], x)
+    assert 0.0 <= clear.min() and clear.max() < 0.03
 
 
 BALLOON = _cloth("""

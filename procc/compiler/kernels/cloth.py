@@ -27,6 +27,7 @@ import numpy as np
 import numpy.typing as npt
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
+from scipy.ndimage import maximum_filter
 from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
@@ -668,6 +669,9 @@ class ClothModel:
         self.pinned = pinned
         self.free = np.flatnonzero(~pinned)
         self.inv_mass = np.where(pinned, 0.0, 1.0 / self.mass)
+        self._bump_maps: dict[int, tuple[FloatArray, float, float]] = {}
+        pr = np.sort(self.springs.pairs, axis=1)
+        self._spring_keys = np.unique(pr[:, 0] * self.n + pr[:, 1])
         self.rest_volume = 0.0
         if spec.pressure != 0.0:
             e = np.sort(np.concatenate([self.faces[:, [0, 1]], self.faces[:, [1, 2]],
@@ -914,21 +918,31 @@ class ClothModel:
             kept &= ~drop
         return -(jw.T @ lam).reshape(self.n, 3), kept
 
-    def _clearance(self, ob: HeightfieldCollider) -> float:
-        """Extra height kept above a terrain so that flat cloth triangles between vertices
-        resting on it do not cut into its bumps: twice the sag ``κ L² / 8`` of the longest
-        structural edge ``L`` over the terrain's largest curvature ``κ``."""
-        h = ob.heights
-        nz, nx = h.shape
-        dx, dz = ob.size_x / max(nx - 1, 1), ob.size_z / max(nz - 1, 1)
-        curv = 0.0
-        if nx >= 3:
-            curv = max(curv, float(np.abs(np.diff(h, 2, axis=1)).max()) / dx**2)
-        if nz >= 3:
-            curv = max(curv, float(np.abs(np.diff(h, 2, axis=0)).max()) / dz**2)
-        s = self.springs
-        edge = float(s.rest[s.structural].max()) if np.any(s.structural) else 0.0
-        return curv * edge**2 / 4.0
+    def _clearance(self, ob: HeightfieldCollider, x: FloatArray) -> FloatArray:
+        """Extra height ``(N,)`` kept above a terrain at each vertex so that flat triangles
+        between vertices resting on it do not cut into its bumps: twice the sag ``κ L² / 8``
+        of the longest structural edge ``L`` over the sharpest downward curvature ``κ`` (in
+        any direction) of the terrain within ``L`` of the vertex (a map made once per
+        terrain)."""
+        key = id(ob)
+        if key not in self._bump_maps:
+            h = ob.heights
+            dx, dz = ob.size_x / (h.shape[1] - 1), ob.size_z / (h.shape[0] - 1)
+            # the largest downward curvature in any direction: the top eigenvalue of -Hessian
+            hz, hx = np.gradient(h, dz, dx)
+            hzz, hzx = np.gradient(hz, dz, dx)
+            _, hxx = np.gradient(hx, dz, dx)
+            bump = np.maximum(0.0, 0.5 * (-(hxx + hzz) + np.sqrt((hxx - hzz) ** 2 + 4 * hzx**2)))
+            s = self.springs
+            edge = float(s.rest[s.structural].max()) if np.any(s.structural) else 0.0
+            reach = (2 * math.ceil(edge / dz) + 1, 2 * math.ceil(edge / dx) + 1)
+            self._bump_maps[key] = (maximum_filter(bump, size=reach, mode="nearest")
+                                    * edge**2 / 4.0, dx, dz)
+        grid, dx, dz = self._bump_maps[key]
+        nz, nx = grid.shape
+        i = np.clip(np.rint((x[:, 2] - ob.center[2]) / dz + (nz - 1) / 2), 0, nz - 1).astype(np.int64)
+        j = np.clip(np.rint((x[:, 0] - ob.center[0]) / dx + (nx - 1) / 2), 0, nx - 1).astype(np.int64)
+        return grid[i, j]
 
     def collide_self(self, x: FloatArray, v: FloatArray, iterations: int = 3) -> None:
         """Push apart vertices that no spring joins until they are ``self_collision`` apart
@@ -938,18 +952,12 @@ class ClothModel:
         thick = self.spec.self_collision
         if thick is None or self.n < 2:
             return
-        if not hasattr(self, "_spring_keys"):
-            pr = np.sort(self.springs.pairs, axis=1)
-            self._spring_keys = np.unique(pr[:, 0] * self.n + pr[:, 1])
         w = self.inv_mass
         for _ in range(iterations):
             pairs = neighbour_pairs(x, 1.5 * thick)    # thickness is measured along the normal
             if pairs.size == 0:
                 return
-            keys = pairs[:, 0] * self.n + pairs[:, 1]
-            pos = np.searchsorted(self._spring_keys, keys).clip(0, max(self._spring_keys.size - 1, 0))
-            joined = self._spring_keys[pos] == keys if self._spring_keys.size else np.zeros(keys.size, bool)
-            pairs = pairs[~joined]
+            pairs = pairs[~np.isin(pairs[:, 0] * self.n + pairs[:, 1], self._spring_keys)]
             i, j = pairs[:, 0], pairs[:, 1]
             wsum = w[i] + w[j]
             pairs_ok = wsum > 0.0
@@ -971,8 +979,11 @@ class ClothModel:
             n = np.where((norm > 1.0)[:, None], n / np.where(norm > _TINY, norm, 1.0)[:, None], line)
             along = np.einsum("ij,ij->i", d, n)
             n = n * np.where(along < 0.0, -1.0, 1.0)[:, None]      # from i towards j
-            gap = np.abs(along)
-            push = (np.maximum(thick - gap, 0.0) / wsum)[:, None] * n
+            touch = np.abs(along) < thick
+            if not np.any(touch):
+                return
+            i, j, wsum, n, gap = i[touch], j[touch], wsum[touch], n[touch], np.abs(along[touch])
+            push = ((thick - gap) / wsum)[:, None] * n
             vn = np.einsum("ij,ij->i", v[j] - v[i], n)
             dv = (np.minimum(vn, 0.0) / wsum)[:, None] * n
             count = np.bincount(np.concatenate([i, j]), minlength=self.n).astype(np.float64)
@@ -999,11 +1010,12 @@ class ClothModel:
                 n[r[inside] <= _TINY] = (0.0, 1.0, 0.0)
                 x[inside] = c + (ob.radius + margin) * n
             elif isinstance(ob, HeightfieldCollider):
-                gap = margin + self._clearance(ob)
-                inside = np.flatnonzero((ob.distance(x) < gap) & ~self.pinned)
+                keep = margin + self._clearance(ob, x)                   # vertical, per vertex
+                inside = np.flatnonzero((ob.gap(x) < keep) & ~self.pinned)
                 if inside.size == 0:
                     continue
-                up = np.array([0.0, gap, 0.0])
+                up = np.zeros((inside.size, 3))
+                up[:, 1] = keep[inside]
                 on = ob.project(x[inside] - up)
                 n = ob.normal_at(on)
                 x[inside] = on + up

@@ -172,7 +172,7 @@ class HeightfieldCollider:
         hgt, _, _ = self._surface(xa.reshape(-1), za.reshape(-1))
         return hgt.reshape(shape)
 
-    def _gap(self, x: FloatArray) -> FloatArray:
+    def gap(self, x: FloatArray) -> FloatArray:
         """Vertical gap ``y - H(x, z)`` of ``(N, 3)`` points (``>= 0`` is free)."""
         hgt, _, _ = self._surface(x[:, 0], x[:, 2])
         return x[:, 1] - hgt
@@ -227,7 +227,7 @@ class HeightfieldCollider:
             first crossing at most ``1e-12 rem`` wide.
         """
         rem = np.asarray(rem, dtype=np.float64)
-        free = self._gap(xs) > 0.0
+        free = self.gap(xs) > 0.0
         tau = np.where(free & (rem > 0.0), rem, 0.0)
         todo = np.flatnonzero(free & (rem > 0.0))
         if todo.size == 0:
@@ -253,7 +253,7 @@ class HeightfieldCollider:
     def _path_gap(self, x0: FloatArray, b: FloatArray, c: FloatArray, t: FloatArray) -> FloatArray:
         """Gap at ``x0 + b t + c t²`` for rows ``(M, 3)`` and times ``(M,)``."""
         t2 = (t * t)[:, None]
-        return self._gap(x0 + b * t[:, None] + c * t2)
+        return self.gap(x0 + b * t[:, None] + c * t2)
 
     def _sample_counts(self, b: FloatArray, c: FloatArray, rem: FloatArray) -> IntArray:
         """Sub-intervals per path: two per grid cell spanned horizontally, within the limits."""
@@ -275,7 +275,7 @@ class HeightfieldCollider:
         m = x0.shape[0]
         k = self._sample_counts(b, c, rem)
         lo, hi = np.zeros(m), rem.copy()
-        glo, ghi = self._gap(x0), np.zeros(m)
+        glo, ghi = self.gap(x0), np.zeros(m)
         found = np.zeros(m, dtype=bool)
         active = np.arange(m)
         offsets = np.arange(1, _BLOCK + 1)

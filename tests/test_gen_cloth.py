@@ -400,3 +400,14 @@ def test_self_collision_radius_defaults_to_most_of_an_edge(tmp_path: Path) -> No
     assert ev.built["c"].extra["spec"].self_collision == pytest.approx(0.6 * 0.05)
     with pytest.raises(ProcError, match="self-collision takes radius only, not friction"):
         procc.build(_write(tmp_path, FOLD.replace("SELF", "collide self { friction 1 }")))
+
+
+@pytest.mark.parametrize("body, message", [
+    ("grid 4 x 4\n  center [0, 1, 0]", "'center' is not a cloth property"),
+    ("shape plane([0, 1, 0], 0)", "a cloth's shape takes a shape such as sphere(1)"),
+])
+def test_cloth_shape_and_stray_words_errors(tmp_path: Path, body: str, message: str) -> None:
+    with pytest.raises(ProcError) as err:
+        procc.build(_write(tmp_path, _cloth(body + "\n  integrator implicit  duration 0.1")))
+    e = err.value.errors[0] if isinstance(err.value, ProcErrors) else err.value
+    assert message in e.message and e.span is not None

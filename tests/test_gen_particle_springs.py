@@ -206,3 +206,22 @@ def test_only_terrains_are_declared_colliders(tmp_path: Path) -> None:
                     "  collide stone }\nplace p\n", encoding="utf-8")
     with pytest.raises(EvalError, match="only terrains"):
         procc.build(str(path))
+
+
+def test_a_pinned_particle_is_an_immovable_wall_for_collisions(tmp_path: Path) -> None:
+    # equal masses: against a free particle the mover would stop; against a pinned one it
+    # bounces straight back, and the pinned one (born with a velocity) stays at rest
+    body = """
+      emitter point(center: [-0.5, 0, 0]) { count 1  velocity [2, 0, 0] }
+      emitter point(center: [0, 0, 0]) { count 1  velocity [0, 5, 0] }
+      pin 1
+      collide self { restitution 1  radius 0.05 }
+      integrator euler  dt 1/1000  duration 0.5"""
+    res, _ = _state(tmp_path, body)
+    np.testing.assert_allclose(res.v, [[-2, 0, 0], [0, 0, 0]], atol=1e-12)
+    np.testing.assert_array_equal(res.x[1], [0.0, 0.0, 0.0])
+
+
+def test_huge_particle_ids_are_refused(tmp_path: Path) -> None:
+    with pytest.raises(EvalError, match="must be a particle id"):
+        _state(tmp_path, "emitter point { count 2 }\n  force spring(a: 0, b: 1e30, k: 1)")

@@ -284,20 +284,21 @@ def _emitter_shape(ctx: GenContext, v: Value, span: SourceSpan
     return v.name, params, None
 
 
-def _surface_mesh(ctx: GenContext, v: Value, span: SourceSpan) -> tuple[np.ndarray, np.ndarray]:
+def _surface_mesh(ctx: GenContext, v: Value, span: SourceSpan, what: str = "surface_of()"
+                  ) -> tuple[np.ndarray, np.ndarray]:
     """Triangles of a primitive call or of a built declaration, in its own coordinates."""
     if isinstance(v, CallValue) and v.name in _PRIMITIVE_MESH:
         n = len(v.args) + len(v.kwargs)
         shape = make_primitive(v.name, list(v.args), dict(v.kwargs), v.span or span,
                                [v.span or span] * n, ctx.ev.program.main)
-        return _shape_triangles(ctx, shape, np.eye(4), span)
+        return _shape_triangles(ctx, shape, np.eye(4), span, what)
     if isinstance(v, DeclRef):
         v = v.call_value([], {}, span)
     if isinstance(v, DeclInstance):
         name = ctx.ev.build(v, span)
         placed = ctx.ev.built[name].placed
-        return _shape_triangles(ctx, placed.shape, placed.transform, span)
-    raise EvalError(f"surface_of() takes a shape such as sphere(1) or a declared object, got "
+        return _shape_triangles(ctx, placed.shape, placed.transform, span, what)
+    raise EvalError(f"{what} takes a shape such as sphere(1) or a declared object, got "
                     f"{describe(v)}", span)
 
 
@@ -332,13 +333,13 @@ def _primitive_mesh(shape: ir.Shape) -> tuple[np.ndarray, np.ndarray] | None:
 _PRIMITIVE_MESH = ("sphere", "box", "cylinder", "cone", "torus", "mesh")
 
 
-def _shape_triangles(ctx: GenContext, shape: ir.Shape, m: np.ndarray, span: SourceSpan
-                     ) -> tuple[np.ndarray, np.ndarray]:
+def _shape_triangles(ctx: GenContext, shape: ir.Shape, m: np.ndarray, span: SourceSpan,
+                     what: str = "surface_of()") -> tuple[np.ndarray, np.ndarray]:
     parts: list[tuple[np.ndarray, np.ndarray]] = []
 
     def walk(s: ir.Shape, xf: np.ndarray, depth: int) -> None:
         if depth > 32:
-            raise EvalError("surface_of(): the shape is nested too deeply", span)
+            raise EvalError(f"{what}: the shape is nested too deeply", span)
         if isinstance(s, ir.Group):
             for c in s.children:
                 walk(c.shape, xf @ c.transform, depth + 1)
@@ -349,7 +350,7 @@ def _shape_triangles(ctx: GenContext, shape: ir.Shape, m: np.ndarray, span: Sour
             return
         got = _primitive_mesh(s)
         if got is None:
-            raise EvalError(f"surface_of() cannot emit from a {type(s).__name__}", span,
+            raise EvalError(f"{what} cannot be made from a {type(s).__name__}", span,
                             hint="use a primitive, a mesh, a terrain or a cloth")
         v, f = got
         v = v @ xf[:3, :3].T + xf[:3, 3]
@@ -359,7 +360,7 @@ def _shape_triangles(ctx: GenContext, shape: ir.Shape, m: np.ndarray, span: Sour
 
     walk(shape, m, 0)
     if not parts:
-        raise EvalError("surface_of(): the shape has no surface", span)
+        raise EvalError(f"{what}: the shape has no surface", span)
     base = np.cumsum([0] + [len(v) for v, _ in parts[:-1]])
     return (np.concatenate([v for v, _ in parts]),
             np.concatenate([f + b for (_, f), b in zip(parts, base)]))
@@ -613,7 +614,7 @@ def _ids(v: Value, span: SourceSpan, what: str) -> np.ndarray:
     arr = np.atleast_1d(np.asarray(v, dtype=float)) if isinstance(v, (int, float, np.ndarray)) \
         and not isinstance(v, bool) else None
     if arr is None or arr.ndim != 1 or arr.size == 0 or not np.all(np.isfinite(arr)) \
-            or np.any(arr < 0) or np.any(arr != np.round(arr)):
+            or np.any(arr < 0) or np.any(arr > 2.0**53) or np.any(arr != np.round(arr)):
         raise EvalError(f"{what} must be a particle id (a whole number ≥ 0, ids count from 0 "
                         f"in birth order) or a list of them, got {describe(v)}", span)
     return arr.astype(np.int64)
@@ -701,8 +702,7 @@ class ConnectSprings:
     def bind(self, ids: np.ndarray, x: np.ndarray) -> K.Springs:
         if self.springs is None:
             try:
-                rows = K.neighbour_pairs(x, self.radius, max_pairs=MAX_CONNECT) \
-                    if x.shape[0] >= 2 else np.zeros((0, 2), np.int64)
+                rows = K.neighbour_pairs(x, self.radius, max_pairs=MAX_CONNECT)
             except ValueError as err:
                 raise EvalError(f"force connect: {err}", self.span,
                                 hint="use a smaller radius") from None
@@ -963,6 +963,8 @@ class Simulation:
         forces = [f.bind(pool.ids, pool.x) if isinstance(f, BOUND_FORCES) else f
                   for f in self.forces]
         held = np.isin(pool.ids, spec.pins, assume_unique=True) if spec.pins.size else None
+        if held is not None:
+            pool.v[held] = 0.0                   # a pinned particle is at rest from its birth
         fieldf = K.ForceField(forces, pool.m, held)
         x1, v1 = K.advance(spec.integrator, fieldf, t, pool.x, pool.v, spec.h, work=self.work)
         x1, v1 = x1.copy(), v1.copy()
@@ -970,7 +972,7 @@ class Simulation:
         if spec.colliders.self_radius is not None:
             r = spec.colliders.self_radius
             v1 = K.collide_particles(x1, v1, pool.m, r, spec.colliders.self_restitution,
-                                     pairs=K.neighbour_pairs(x1, 2.0 * r))
+                                     pairs=K.neighbour_pairs(x1, 2.0 * r), fixed=held)
         return x1, v1, killed, held
 
     def _advance(self, t: float) -> None:
@@ -1726,6 +1728,9 @@ def read_cloth(ctx: GenContext) -> tuple[C.ClothSpec, list[Entry]]:
     p = ctx.props
     ents = entries(ctx.decl.body, ())
     for ent in ents:
+        if ent.key == "center":
+            raise EvalError("'center' is not a cloth property (pin center pins the middle "
+                            "vertex; move a cloth with at)", ent.span)
         if ent.key in ("drag", "water", "scale"):
             raise EvalError(f"'{ent.key}' is not a cloth property" +
                             (" (write force drag 0.5)" if ent.key == "drag" else ""), ent.span)
@@ -1821,7 +1826,7 @@ def _cloth_mesh(ctx: GenContext, name: str) -> tuple[np.ndarray, np.ndarray]:
         except ValueError as err:
             raise EvalError(f"{name}: {err}", span) from None
     else:
-        raw_v, raw_f = _surface_mesh(ctx, v, span)
+        raw_v, raw_f = _surface_mesh(ctx, v, span, "a cloth's shape")
         ext = float(np.ptp(raw_v, axis=0).max()) if raw_v.size else 0.0
         verts, faces = C.dedupe_vertices(raw_v, raw_f, 1e-9 * max(ext, 1e-300))
     n = verts.shape[0]

@@ -1151,8 +1151,10 @@ class PairRepulsion:
         nonneg("repel damping", self.damping)
 
     def _springs(self, x: FloatArray) -> Springs:
-        pairs = (neighbour_pairs(x, self.radius, max_pairs=self.max_pairs) if x.shape[0] >= 2
-                 else np.zeros((0, 2), dtype=np.int64))
+        if not np.all(np.isfinite(x)):
+            raise ValueError("the simulation diverged (use a smaller dt or the implicit "
+                             "integrator)")
+        pairs = neighbour_pairs(x, self.radius, max_pairs=self.max_pairs)
         n = pairs.shape[0]
         return Springs(pairs, np.full(n, self.strength), np.full(n, self.radius),
                        np.full(n, self.damping))
@@ -1250,9 +1252,9 @@ class ForceField:
         m = np.asarray(masses, dtype=np.float64).reshape(-1)
         if not np.all(np.isfinite(m)) or np.any(m <= 0.0):
             raise ValueError("particle masses must be finite and > 0")
-        if fixed is not None and (fixed.shape != m.shape or not np.any(fixed)):
-            if fixed.shape != m.shape:
-                raise ValueError(f"{fixed.size} pin flags for {m.size} particles")
+        if fixed is not None and fixed.shape != m.shape:
+            raise ValueError(f"{fixed.size} pin flags for {m.size} particles")
+        if fixed is not None and not np.any(fixed):
             fixed = None
         self.fixed: BoolArray | None = fixed
         self.masses: FloatArray = m
@@ -1772,6 +1774,7 @@ def collide_particles(
     *,
     pairs: IntArray | None = None,
     rounds: int = 16,
+    fixed: BoolArray | None = None,
 ) -> FloatArray:
     """Impulses between touching, approaching spheres (momentum-conserving; elastic for ``e = 1``).
 
@@ -1788,6 +1791,7 @@ def collide_particles(
     restitution : ``e`` in ``[0, 1]``.
     pairs : candidate pairs ``(P, 2)`` (default: :func:`neighbour_pairs` at twice the largest radius).
     rounds : at most this many rounds of disjoint contacts.
+    fixed : ``(N,)`` bool, pinned particles: immovable (infinite mass) in every contact.
 
     Returns
     -------
@@ -1814,6 +1818,8 @@ def collide_particles(
     touching = (dist < rad[cand[:, 0]] + rad[cand[:, 1]]) & (dist > 0.0)
     cand, normal = cand[touching], d[touching] / dist[touching, None]
     inv = 1.0 / m
+    if fixed is not None:
+        inv = np.where(fixed, 0.0, inv)
     for _ in range(rounds):
         u = np.einsum("ij,ij->i", vel[cand[:, 0]] - vel[cand[:, 1]], normal)
         live = u > 0.0
@@ -1822,7 +1828,7 @@ def collide_particles(
             break
         now = _matching(cand, pos.shape[0])
         i, j, nrm = cand[now, 0], cand[now, 1], normal[now]
-        impulse = (1.0 + e) * u[now] / (inv[i] + inv[j])
+        impulse = (1.0 + e) * u[now] / np.maximum(inv[i] + inv[j], _TINY)
         vel[i] -= (impulse * inv[i])[:, None] * nrm
         vel[j] += (impulse * inv[j])[:, None] * nrm
         cand, normal = cand[~now], normal[~now]

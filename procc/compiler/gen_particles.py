@@ -1874,10 +1874,8 @@ def _pin_word(word: str, verts: np.ndarray, faces: np.ndarray, tol: float) -> np
     if word == "center":
         return np.array([int(np.argmin(np.linalg.norm(verts - verts.mean(axis=0), axis=1)))])
     if word == "boundary":              # vertices of edges used by one triangle
-        e = np.sort(np.concatenate([faces[:, [0, 1]], faces[:, [1, 2]], faces[:, [2, 0]]]),
-                    axis=1)
-        edges, count = np.unique(e, axis=0, return_counts=True)
-        return np.unique(edges[count == 1])
+        edges, uses, _ = C.mesh_edges(faces)
+        return np.unique(edges[uses == 1])
     axis, high = {"top": (1, True), "bottom": (1, False), "left": (0, False),
                   "right": (0, True), "front": (2, False), "back": (2, True)}[word]
     c = verts[:, axis]
@@ -1891,8 +1889,8 @@ def _read_mesh_cloth(ctx: GenContext, ents: list[Entry], name: str) -> C.ClothSp
             raise EvalError(f"'{key}' belongs to a grid cloth; this cloth has a shape",
                             p.item(key).span)
     verts, faces = _cloth_mesh(ctx, name)
-    edges = np.concatenate([verts[faces[:, k]] - verts[faces[:, (k + 1) % 3]] for k in range(3)])
-    edge = float(np.linalg.norm(edges, axis=1).mean())
+    edges = C.mesh_edges(faces)[0]
+    edge = float(np.linalg.norm(verts[edges[:, 1]] - verts[edges[:, 0]], axis=1).mean())
     return C.ClothSpec(mesh_vertices=verts, mesh_faces=faces,
                        self_collision=_cloth_self(p, ents, edge),
                        pin_vertices=_mesh_pins(p, ents, verts, faces),

@@ -436,6 +436,25 @@ def _matchings(pairs: IntArray, n: int) -> list[IntArray]:
     return groups
 
 
+def mesh_edges(faces: npt.ArrayLike) -> tuple[IntArray, IntArray, IntArray]:
+    """The unique edges of a triangle mesh.
+
+    Returns
+    -------
+    edges : ``(E, 2)`` int64 vertex pairs ``(lo, hi)``, in increasing order.
+    uses : ``(E,)`` how many triangles have each edge (1: boundary, 2: interior).
+    half : ``(3F,)`` the edge of each half-edge ``[f0→f1, f1→f2, f2→f0]`` of every face,
+        all faces' first half-edges first.
+    """
+    tri = np.asarray(faces, dtype=np.int64).reshape(-1, 3)
+    halves = np.concatenate([tri[:, [0, 1]], tri[:, [1, 2]], tri[:, [2, 0]]])
+    halves.sort(axis=1)
+    nv = int(tri.max()) + 1 if tri.size else 1
+    codes, half, uses = np.unique(halves[:, 0] * nv + halves[:, 1], return_inverse=True,
+                                  return_counts=True)
+    return np.stack([codes // nv, codes % nv], axis=1), uses, half.reshape(-1)
+
+
 def mesh_springs(
     vertices: npt.ArrayLike, faces: npt.ArrayLike, structural: float, shear: float, bend: float
 ) -> SpringSet:
@@ -468,11 +487,9 @@ def mesh_springs(
         nonneg(name, value)
     verts, tri = _mesh_arrays(vertices, faces)
     nv = verts.shape[0]
-    half = np.concatenate([tri[:, [0, 1]], tri[:, [1, 2]], tri[:, [2, 0]]])  # (3F, 2) half-edges
     opposite = np.concatenate([tri[:, 2], tri[:, 0], tri[:, 1]])
-    lo, hi = half.min(axis=1), half.max(axis=1)
-    codes, inverse, counts = np.unique(lo * nv + hi, return_inverse=True, return_counts=True)
-    edges = np.stack([codes // nv, codes % nv], axis=1)
+    edges, counts, inverse = mesh_edges(tri)
+    codes = edges[:, 0] * nv + edges[:, 1]
     edge_len = np.linalg.norm(verts[edges[:, 1]] - verts[edges[:, 0]], axis=1)
     if np.any(edge_len <= 0.0):
         a, b = edges[int(np.flatnonzero(edge_len <= 0.0)[0])].tolist()
@@ -674,10 +691,7 @@ class ClothModel:
         self._spring_keys = np.unique(pr[:, 0] * self.n + pr[:, 1])
         self.rest_volume = 0.0
         if spec.pressure != 0.0:
-            e = np.sort(np.concatenate([self.faces[:, [0, 1]], self.faces[:, [1, 2]],
-                                        self.faces[:, [2, 0]]]), axis=1)
-            _, uses = np.unique(e, axis=0, return_counts=True)
-            if mesh is None or np.any(uses != 2):
+            if mesh is None or np.any(mesh_edges(self.faces)[1] != 2):
                 raise ValueError("pressure needs a closed shape (every edge shared by two "
                                  "triangles), such as a sphere")
             self.rest_volume = self.volume(self.rest_positions())

@@ -411,3 +411,23 @@ def test_cloth_shape_and_stray_words_errors(tmp_path: Path, body: str, message: 
         procc.build(_write(tmp_path, _cloth(body + "\n  integrator implicit  duration 0.1")))
     e = err.value.errors[0] if isinstance(err.value, ProcErrors) else err.value
     assert message in e.message and e.span is not None
+
+
+def test_a_colour_expression_of_u_and_v_colours_each_vertex(tmp_path: Path) -> None:
+    _, _, mesh = _built(tmp_path, _cloth("""
+      grid 5 x 3  spacing 0.1
+      color u < 0.5 ? [1, 0, 0] : [0, 0, v]
+      integrator implicit  duration 0.02"""))
+    u = np.tile(np.arange(5) / 4, 3)                  # vertex k = j * 5 + i: u = i / 4, v = j / 2
+    v = np.repeat(np.arange(3) / 2, 5)
+    expected = np.where((u < 0.5)[:, None], [1.0, 0.0, 0.0], np.stack([0 * v, 0 * v, v], 1))
+    np.testing.assert_allclose(mesh.colors, expected)
+    _, _, plain = _built(tmp_path, _cloth("grid 5 x 3\n  color [0.2, 0.4, 0.6]\n"
+                                          "  integrator implicit  duration 0.02"))
+    assert plain.colors is None
+
+
+def test_a_colour_that_is_not_a_colour_is_an_error(tmp_path: Path) -> None:
+    with pytest.raises(EvalError, match="a cloth's color is a colour"):
+        procc.build(_write(tmp_path, _cloth("grid 5 x 3\n  color u\n"
+                                            "  integrator implicit  duration 0.02")))

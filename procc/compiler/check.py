@@ -22,6 +22,7 @@ _RUNTIME: dict[tuple[str, str], frozenset[str]] = {
     ("ecosystem", "image"): frozenset({"x", "z"}),     # gen_ecosystem.image_calls)
     ("terrain", "height"): frozenset({"x", "z"}),
     ("cloud", "density"): frozenset({"x", "y", "z"}),
+    ("cloth", "color"): frozenset({"u", "v"}),      # per-vertex cloth colours
 }
 
 

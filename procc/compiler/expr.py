@@ -465,6 +465,10 @@ class ExprCompiler:
             c = t(ctx)
             if isinstance(c, np.ndarray) and c.ndim >= 1:
                 xv, yv = _num(x(ctx), span), _num(y(ctx), span)
+                if c.ndim == 1 and ctx.n > 1 and c.shape[0] == ctx.n and any(
+                        isinstance(w, np.ndarray) and w.shape[-1:] != (ctx.n,) and w.ndim >= 1
+                        for w in (xv, yv)):
+                    c = c[:, None]           # one test per instance, choosing whole vectors
                 try:
                     return np.where(c, xv, yv)
                 except ValueError:

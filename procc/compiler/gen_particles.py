@@ -1907,6 +1907,39 @@ def cloth_state_lines(res: C.ClothResult, nx: int) -> str:
                    for k in range(x.shape[0]))   # text output, one line per vertex
 
 
+def _cloth_uv(spec: C.ClothSpec, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """Per-vertex ``u, v`` in [0, 1]: column and row fractions of a grid, or the rest shape's
+    x and z across its bounding box."""
+    if spec.mesh_vertices is None:
+        j, i = np.divmod(np.arange(n), spec.nx)
+        return i / max(spec.nx - 1, 1), j / max(spec.ny - 1, 1)
+    rest = np.asarray(spec.mesh_vertices, dtype=float)
+    lo, span = rest.min(axis=0), np.ptp(rest, axis=0)
+    span = np.where(span > 0, span, 1.0)
+    return (rest[:, 0] - lo[0]) / span[0], (rest[:, 2] - lo[2]) / span[2]
+
+
+def _cloth_colours(p: Props, spec: C.ClothSpec, res: C.ClothResult
+                   ) -> tuple[tuple[float, float, float], np.ndarray | None]:
+    """``color c`` (one colour) or an expression of ``u`` and ``v`` (one colour per vertex,
+    e.g. the stripes of a flag): the material colour and the per-vertex colours or None."""
+    it = p.item("color")
+    default = (0.75, 0.12, 0.12)
+    if it is None or not it.args:
+        return default, None
+    n = res.positions.reshape(-1, 3).shape[0]
+    u, v = _cloth_uv(spec, n)
+    e = it.args[0].value
+    got = p.value(e, env={"u": u, "v": v}, n=n)
+    val = np.asarray(got, dtype=float) if isinstance(got, (np.ndarray, int, float)) else None
+    if val is None or val.shape not in ((3,), (n, 3)) or not np.all(np.isfinite(val)):
+        raise EvalError("a cloth's color is a colour [r, g, b], or an expression of u and v "
+                        "giving one per vertex", e.span)
+    if val.shape == (3,):
+        return (float(val[0]), float(val[1]), float(val[2])), None
+    return tuple(float(c) for c in val.mean(axis=0)), np.clip(val, 0.0, 1.0)  # type: ignore
+
+
 @generator("cloth")
 def build_cloth(ctx: GenContext) -> Built:
     spec, ents = read_cloth(ctx)
@@ -1921,14 +1954,14 @@ def build_cloth(ctx: GenContext) -> Built:
             res = C.simulate_cloth(spec, ctx.rng, on_step=tick, max_steps=MAX_STEPS)
         except ValueError as err:
             raise EvalError(f"cloth '{ctx.decl.name}': {err}", ctx.decl.name_span) from None
-    colour = ctx.props.color("color", (0.75, 0.12, 0.12))
+    colour, vertex_colours = _cloth_colours(ctx.props, spec, res)
     material = _material(ctx, ctx.props, ents, f"{ctx.name}.cloth", colour)
     if material == f"{ctx.name}.cloth":
         ctx.ev.materials[material] = dataclasses.replace(
             ctx.ev.materials[material], specular=0.05, roughness=0.3, diffuse=0.8)
     verts = res.positions.reshape(-1, 3)
     mesh = ir.Mesh(verts.copy(), res.faces.astype(np.int32), res.normals.reshape(-1, 3).copy(),
-                   solid=False)
+                   solid=False, colors=vertex_colours)
     pinned = len(spec.pins) + len(spec.pin_vertices)
     stats = {
         "name": ctx.name, "kind": "cloth", "vertices": int(verts.shape[0]),

@@ -267,3 +267,15 @@ def test_param_spread_is_drawn_once_from_the_seed(proc_file: ProcFile) -> None:
     by_seed = [radii(path, seed=s) for s in range(4)]
     assert all(a == b and 0.5 <= a <= 1.5 for a, b in by_seed)   # one value, used twice
     assert len({a for a, _ in by_seed}) == 4
+
+
+def test_a_per_instance_condition_chooses_whole_vectors() -> None:
+    t = np.array([0.1, 0.6, 0.3, 0.9])
+    fn = ExprCompiler(Resolver(), runtime=frozenset({"t"})).compile(
+        parse_expression("t < 0.5 ? [1, 0, 0] : [0, 1, t]", "<t>"))
+    got = np.asarray(fn(Ctx(env={"t": t}, n=4, rng=np.random.default_rng(0))))
+    np.testing.assert_array_equal(got, [[1, 0, 0], [0, 1, 0.6], [1, 0, 0], [0, 1, 0.9]])
+    scalars = ExprCompiler(Resolver(), runtime=frozenset({"t"})).compile(
+        parse_expression("t < 0.5 ? 1 : t", "<t>"))
+    np.testing.assert_array_equal(scalars(Ctx(env={"t": t}, n=4, rng=np.random.default_rng(0))),
+                                  [1, 0.6, 1, 0.9])

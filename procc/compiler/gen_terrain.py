@@ -42,6 +42,7 @@ from procc.compiler.evaluate import Built, GenContext, generator
 from procc.compiler.expr import (EXTERNAL_FUNCS, SYMBOL_FUNCS, Compiled, Ctx, ExprCompiler, Symbol,
                                  Value, describe, did_you_mean)
 from procc.compiler.kernels import noise as N
+from procc.compiler.kernels.heightfield import grid_cell
 from procc.compiler.kernels import terrain as T
 from procc.compiler.props import Props, as_float, as_vec
 from procc.dsl import ast
@@ -552,17 +553,9 @@ class TerrainSampler:
 
     def _sample(self, grid: np.ndarray, x: Any, z: Any) -> np.ndarray:
         sx, _, sz = self.size
-        n = grid.shape[0]
-        xa = np.asarray(x, dtype=float)
-        za = np.asarray(z, dtype=float)
-        u = np.clip((xa / sx + 0.5) * (n - 1), 0.0, n - 1.0)
-        w = np.clip((za / sz + 0.5) * (n - 1), 0.0, n - 1.0)
-        j = np.minimum(np.floor(u).astype(np.int64), n - 2)
-        i = np.minimum(np.floor(w).astype(np.int64), n - 2)
-        fu, fw = u - j, w - i
-        top = grid[i, j] * (1 - fu) + grid[i, j + 1] * fu
-        bottom = grid[i + 1, j] * (1 - fu) + grid[i + 1, j + 1] * fu
-        return top * (1 - fw) + bottom * fw
+        xa, za = np.broadcast_arrays(np.asarray(x, dtype=float), np.asarray(z, dtype=float))
+        cell = grid_cell(xa.reshape(-1), za.reshape(-1), grid.shape, sx, sz)
+        return cell.bilinear(grid).reshape(xa.shape)
 
     def height(self, x: Any, z: Any) -> np.ndarray:
         """Terrain height y at (x, z); arrays broadcast, result has their shape."""

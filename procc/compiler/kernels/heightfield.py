@@ -44,6 +44,50 @@ class GridTerrain(Protocol):
 
 
 @dataclass(frozen=True, slots=True, eq=False)
+class GridCell:
+    """Where ``(N,)`` points fall on a regular ``(n_z, n_x)`` grid: the cell ``(i, j)`` (row,
+    column of its lower corner), the fractions ``fu, fw`` inside it (points outside are clamped
+    to the border), and the unclamped grid coordinates."""
+
+    i: IntArray
+    j: IntArray
+    fu: FloatArray
+    fw: FloatArray
+    u_raw: FloatArray
+    w_raw: FloatArray
+
+    def corners(self, grid: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+        """``grid`` at the cell's corners (i, j), (i, j+1), (i+1, j), (i+1, j+1)."""
+        nx = grid.shape[1]
+        flat = grid.reshape(-1)
+        base = self.i * nx + self.j
+        return flat[base], flat[base + 1], flat[base + nx], flat[base + nx + 1]
+
+    def bilinear(self, grid: FloatArray) -> FloatArray:
+        """``grid`` interpolated at the points."""
+        g00, g01, g10, g11 = self.corners(grid)
+        top = g00 * (1 - self.fu) + g01 * self.fu
+        bottom = g10 * (1 - self.fu) + g11 * self.fu
+        return top * (1 - self.fw) + bottom * self.fw
+
+
+def grid_cell(px: FloatArray, pz: FloatArray, shape: tuple[int, ...], size_x: float,
+              size_z: float, cx: float = 0.0, cz: float = 0.0) -> GridCell:
+    """The :class:`GridCell` of points ``(px, pz)`` on a grid of ``shape`` spanning
+    ``cx ± size_x / 2`` and ``cz ± size_z / 2``; NaN coordinates give NaN fractions (their cell
+    index stays in range)."""
+    nz, nx = shape[0], shape[1]
+    u_raw = ((px - cx) / size_x + 0.5) * (nx - 1)
+    w_raw = ((pz - cz) / size_z + 0.5) * (nz - 1)
+    u = np.clip(u_raw, 0.0, nx - 1.0)
+    w = np.clip(w_raw, 0.0, nz - 1.0)
+    # fmax/fmin drop NaN, so the cell index stays in range; fu, fw keep the NaN
+    j = np.minimum(np.floor(np.fmin(np.fmax(u_raw, 0.0), nx - 1.0)).astype(np.int64), nx - 2)
+    i = np.minimum(np.floor(np.fmin(np.fmax(w_raw, 0.0), nz - 1.0)).astype(np.int64), nz - 2)
+    return GridCell(i, j, u - j, w - i, u_raw, w_raw)
+
+
+@dataclass(frozen=True, slots=True, eq=False)
 class HeightfieldCollider:
     """The region above a bilinear heightfield ``y = center.y + h(x, z)``.
 
@@ -144,19 +188,10 @@ class HeightfieldCollider:
         nz, nx = self.heights.shape
         cx, cy, cz = self.center
         su, sw = (nx - 1) / self.size_x, (nz - 1) / self.size_z
-        u_raw = ((px - cx) / self.size_x + 0.5) * (nx - 1)
-        w_raw = ((pz - cz) / self.size_z + 0.5) * (nz - 1)
-        u = np.clip(u_raw, 0.0, nx - 1.0)
-        w = np.clip(w_raw, 0.0, nz - 1.0)
-        # fmax/fmin drop NaN, so the cell index stays in range; fu, fw keep the NaN
-        j = np.minimum(np.floor(np.fmin(np.fmax(u_raw, 0.0), nx - 1.0)).astype(np.int64), nx - 2)
-        i = np.minimum(np.floor(np.fmin(np.fmax(w_raw, 0.0), nz - 1.0)).astype(np.int64), nz - 2)
-        fu, fw = u - j, w - i
-        flat = self.heights.reshape(-1)
-        base = i * nx + j
-        h00, h01 = flat[base], flat[base + 1]
-        h10, h11 = flat[base + nx], flat[base + nx + 1]
-        top = h00 * (1 - fu) + h01 * fu  # same arithmetic as TerrainSampler._sample
+        cell = grid_cell(px, pz, self.heights.shape, self.size_x, self.size_z, cx, cz)
+        u_raw, w_raw, fu, fw = cell.u_raw, cell.w_raw, cell.fu, cell.fw
+        h00, h01, h10, h11 = cell.corners(self.heights)
+        top = h00 * (1 - fu) + h01 * fu
         bottom = h10 * (1 - fu) + h11 * fu
         height = cy + (top * (1 - fw) + bottom * fw)
         dh_du = (h01 - h00) * (1 - fw) + (h11 - h10) * fw

@@ -169,7 +169,7 @@ class _Ctx:
     default: str
     decl_textured: dict[str, bool] = field(default_factory=dict)
     empty_decls: set[str] = field(default_factory=set)
-    inline: dict[str, _Body | None] = field(default_factory=dict)   # single-use, written in place
+    inline: dict[str, _Body] = field(default_factory=dict)   # single-use, written in place
     tubes: bool = False          # write cone batches as mesh2 tubes (a much-instanced declaration)
     owners: list[str] = field(default_factory=list)
 

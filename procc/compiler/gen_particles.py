@@ -1695,9 +1695,9 @@ def _cloth_obstacles(ctx: GenContext, p: Props, ents: list[Entry]) -> tuple[Any,
             if bad != takes and body.has(bad):
                 what = "cloth self-collision" if name == "self" else "a cloth collision"
                 raise EvalError(f"{what} takes {takes} only, not {bad}", body.item(bad).span)
-        fr = body.num("friction", 0.0, lo=0.0)
         if name == "self":
             continue                      # read by _cloth_self
+        fr = body.num("friction", 0.0, lo=0.0)
         if name == "terrain":
             out.append(_terrain_collider(ctx, b["object"], span, 0.0, fr, False))
         elif name == "plane":
@@ -1764,13 +1764,13 @@ def read_cloth(ctx: GenContext) -> tuple[C.ClothSpec, list[Entry]]:
         if np.linalg.norm(np.cross(u, v)) < 1e-9 * max(np.linalg.norm(u) * np.linalg.norm(v),
                                                        1e-300):
             raise EvalError("the two cloth axes must not be parallel", axes.span)
-    common = _cloth_common(ctx, ents, name)
+    spacing = p.num("spacing", 0.05, lo=0.0, lo_open=True)
     spec = C.ClothSpec(
-        nx=nx, ny=ny, spacing=p.num("spacing", 0.05, lo=0.0, lo_open=True),
+        nx=nx, ny=ny, spacing=spacing,
         origin=tuple(float(c) for c in p.vec("at", (0.0, 0.0, 0.0))),
         u_axis=tuple(float(c) for c in u), v_axis=tuple(float(c) for c in v),
-        pins=_pins(p, ents, nx, ny), **common)
-    spec = dataclasses.replace(spec, self_collision=_cloth_self(p, ents, spec.spacing))
+        pins=_pins(p, ents, nx, ny), self_collision=_cloth_self(p, ents, spacing),
+        **_cloth_common(ctx, ents, name))
     return spec, ents
 
 
@@ -1841,7 +1841,7 @@ def _mesh_pins(p: Props, ents: list[Entry], verts: np.ndarray, faces: np.ndarray
                ) -> tuple[int, ...]:
     """Pinned vertex ids of a mesh cloth: words (extremes of the rest shape, its centre, its
     boundary) or vertex ids."""
-    pins: set[int] = set()
+    pins = [np.zeros(0, dtype=np.int64)]
     ext = float(np.ptp(verts, axis=0).max())
     tol = 1e-6 * max(ext, 1e-300)
     n = verts.shape[0]
@@ -1858,14 +1858,14 @@ def _mesh_pins(p: Props, ents: list[Entry], verts: np.ndarray, faces: np.ndarray
                     raise EvalError(f"unknown pin '{word}' for a cloth shape", a.span,
                                     hint=did_you_mean(word, list(_MESH_PIN_WORDS)) or
                                     f"use {', '.join(_MESH_PIN_WORDS)} or vertex ids")
-                pins.update(_pin_word(word, verts, faces, tol).tolist())
+                pins.append(_pin_word(word, verts, faces, tol))
                 continue
             ids = _ids(p.value(a), a.span, "pin")
             if ids.max() >= n:
                 raise EvalError(f"pin {int(ids.max())}: the shape has vertices 0..{n - 1}",
                                 a.span)
-            pins.update(ids.tolist())
-    return tuple(sorted(pins))
+            pins.append(ids)
+    return tuple(np.unique(np.concatenate(pins)).tolist())
 
 
 def _pin_word(word: str, verts: np.ndarray, faces: np.ndarray, tol: float) -> np.ndarray:

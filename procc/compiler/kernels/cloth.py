@@ -35,7 +35,7 @@ from procc.compiler.kernels._checks import nonneg, positive, unit3, vec3
 from procc.compiler.kernels.heightfield import HeightfieldCollider
 from procc.compiler.kernels.neighbours import neighbour_pairs
 
-from procc.compiler.kernels.particles import solve_spd, spring_blocks
+from procc.compiler.kernels.particles import _matching, solve_spd, spring_blocks
 
 FloatArray = npt.NDArray[np.float64]
 IntArray = npt.NDArray[np.int64]
@@ -417,15 +417,12 @@ def _matchings(pairs: IntArray, n: int) -> list[IntArray]:
         taken = np.zeros(n, dtype=bool)
         chosen: list[IntArray] = []
         cand = remaining
+        cand = cand[np.argsort(rank[cand])]
         while cand.size:
-            a, b, r = pairs[cand, 0], pairs[cand, 1], rank[cand]
-            best = np.full(n, s, dtype=np.int64)
-            np.minimum.at(best, a, r)
-            np.minimum.at(best, b, r)
-            win = (best[a] == r) & (best[b] == r)
+            win = _matching(pairs[cand], n)     # lowest rank at both of its ends
             chosen.append(cand[win])
-            taken[a[win]] = True
-            taken[b[win]] = True
+            taken[pairs[cand[win], 0]] = True
+            taken[pairs[cand[win], 1]] = True
             cand = cand[~win]
             cand = cand[~(taken[pairs[cand, 0]] | taken[pairs[cand, 1]])]
         group = np.sort(np.concatenate(chosen))
@@ -615,7 +612,10 @@ def disc_mesh(radius: float, rings: int) -> tuple[FloatArray, IntArray]:
         outer = np.arange(6 * k)
         sector, j = outer // k, outer % k
         inner = sector * (k - 1) + j            # the inner vertex below outer j of each sector
-        inner_of = (lambda q: inner0 + q % (6 * (k - 1))) if k > 1 else (lambda q: 0 * q)
+        ring = max(6 * (k - 1), 1)              # the inner ring (the centre alone for k = 1)
+
+        def inner_of(q: IntArray) -> IntArray:
+            return inner0 + q % ring
         a = inner_of(inner)
         faces.append(np.stack([a, start + outer, start + (outer + 1) % (6 * k)], axis=1))
         if k > 1:
@@ -1109,9 +1109,11 @@ def _validate(spec: ClothSpec) -> tuple[FloatArray, IntArray] | None:
         i, j = pin
         if not (0 <= int(i) < spec.nx and 0 <= int(j) < spec.ny):
             raise ValueError(f"pin {tuple(pin)} is outside the {spec.nx} x {spec.ny} grid")
-    for k in spec.pin_vertices:
-        if int(k) != k or not 0 <= int(k) < n:
-            raise ValueError(f"pinned vertex {k!r} is not one of {where} (indices 0..{n - 1})")
+    pv = np.asarray(spec.pin_vertices, dtype=float).reshape(-1)
+    bad = (pv != np.round(pv)) | (pv < 0) | (pv >= n)
+    if np.any(bad):
+        k = spec.pin_vertices[int(np.flatnonzero(bad)[0])]
+        raise ValueError(f"pinned vertex {k!r} is not one of {where} (indices 0..{n - 1})")
     if spec.stretch_limit is not None:
         positive("stretch limit", spec.stretch_limit)
     positive("dt", spec.dt)

@@ -12,6 +12,7 @@ The command line calls exactly these functions, so a script or a notebook can do
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import os
 import tempfile
 from pathlib import Path
@@ -22,7 +23,8 @@ from procc.compiler.check import check_module
 from procc.compiler.evaluate import Evaluator, Options, evaluate
 from procc.compiler.scope import ModuleScope
 from procc.dsl.imports import Program, load_program, read_source
-from procc.errors import BackendError, ProcError, ProcErrors, SourceSpan
+from procc.errors import (BackendError, ProcError, ProcErrors, SourceSpan, collect_warnings,
+                          sort_key)
 
 MESH_FORMATS = ("stl", "obj", "3mf", "glb", "gltf", "ply")
 FORMATS = ("pov", "png", "scad", "svg") + MESH_FORMATS
@@ -73,8 +75,10 @@ def check(source: str | Program, options: Options | None = None, **kw: Any) -> P
 def build(source: str | Program, options: Options | None = None, **kw: Any) -> ir.Scene:
     """Check and evaluate a scene into the IR (geometry, materials, camera …)."""
     opts = _options(options, kw)
-    prog = check(source, opts)
-    return evaluate(prog, opts)
+    with collect_warnings() as found:
+        prog = check(source, opts)
+        scene = evaluate(prog, opts)
+    return dataclasses.replace(scene, warnings=tuple(sorted(found, key=sort_key)))
 
 
 def evaluator(source: str | Program, options: Options | None = None, **kw: Any) -> Evaluator:

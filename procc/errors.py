@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+import contextlib
+from contextvars import ContextVar
 from dataclasses import dataclass
+from typing import Iterator
 
 
 @dataclass(frozen=True, slots=True)
@@ -35,7 +38,10 @@ class ProcError(Exception):
         self.notes = notes
 
     def __str__(self) -> str:
-        return self.message
+        if self.span is None:
+            return self.message
+        s = self.span
+        return f"{s.path}:{s.line}:{s.column}: {self.message}"
 
     def with_span(self, span: SourceSpan | None) -> "ProcError":
         """Attach a span if this error has none yet (kernel errors get their source here)."""
@@ -79,6 +85,48 @@ class ProcErrors(ProcError):
         first = errors[0]
         super().__init__(first.message, first.span, first.hint)
         self.errors = errors
+
+    def __str__(self) -> str:
+        return "\n".join(str(e) for e in self.errors)
+
+
+class ProcWarning(ProcError):
+    """A result that may be wrong: printed as ``path:line:col: warning: ...`` (``-Werror``
+    turns warnings into errors).  Not raised: handed to :func:`warn`."""
+
+    kind = "warning"
+
+
+_SINK: ContextVar[list[ProcWarning] | None] = ContextVar("procc_warnings", default=None)
+
+
+def warn(message: str, span: SourceSpan | None = None, hint: str | None = None) -> None:
+    """Report a warning to the innermost :func:`collect_warnings` block (the same message at
+    the same place is reported once).  Outside any block the warning is dropped: the API's
+    ``build`` and ``diagnose`` always collect."""
+    sink = _SINK.get()
+    if sink is None:
+        return
+    w = ProcWarning(message, span, hint)
+    if not any(o.message == message and o.span == span for o in sink):
+        sink.append(w)
+
+
+@contextlib.contextmanager
+def collect_warnings() -> Iterator[list[ProcWarning]]:
+    """Collect the warnings raised inside the block into the list it yields."""
+    found: list[ProcWarning] = []
+    token = _SINK.set(found)
+    try:
+        yield found
+    finally:
+        _SINK.reset(token)
+
+
+def sort_key(err: ProcError) -> tuple[str, int, int]:
+    """Diagnostics in file order: path, line, column (errors without a place first)."""
+    s = err.span
+    return ("", 0, 0) if s is None else (s.path, s.line, s.column)
 
 
 def _source_line(text: str | None, line: int) -> str | None:

@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import enum
 from dataclasses import dataclass, field
-from typing import Union
+from typing import Any, Union
 
 import numpy as np
 
@@ -246,6 +246,7 @@ class Scene:
     assets: dict[str, bytes] = field(default_factory=dict)   # files written beside the output
     source: str = ""                     # path of the main .proc file (for headers)
     stats: tuple[dict, ...] = ()         # per-generator statistics for `procc stats`
+    warnings: tuple[Any, ...] = ()       # ProcWarnings found while building (results that may be wrong)
 
 
 # ---------------------------------------------------------------------------------------------

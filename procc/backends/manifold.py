@@ -17,24 +17,15 @@ A placed IR tree is evaluated in three passes:
 3. **Evaluation.** Unions are *layered*: the parts (with bounding boxes inflated by 1e-9 of
    the extent, so parts that touch count as overlapping) are split into layers of pairwise
    disjoint parts by repeated maximal-independent-set rounds on the overlap graph.  A layer is
-   concatenated into one mesh (a compose, done on arrays; ``Manifold.compose`` for evaluated
-   sub-results) and the layers are unioned by a balanced tree of binary booleans, each forced
-   at once.  Two manifold3d behaviours make this necessary, both seen on the 400 cubes of a
-   level-2 Menger sponge (area 13.04):
-
-   * ``batch_boolean(..., OpType.Add)`` (and a chain of lazy ``+``, which manifold3d flattens
-     into one) composes operands whose boxes merely touch, keeping their shared faces (13.79);
-   * a boolean between operands that touch along faces *and* edges (a checkerboard of cubes)
-     resolves the coincidences inconsistently and keeps some internal faces (13.06).
-
-   So inside a union with more than one layer every part is first grown by ``2**-33`` of the
-   scene's size (scaled about its box centre), turning contacts into slivers of overlap that the
-   boolean handles exactly, and afterwards every result coordinate within four such steps of
-   an input coordinate is moved back onto it, which collapses the slivers; manifold3d drops the
-   resulting zero-area triangles when the mesh is rebuilt.  Level-2 and level-3 sponges built
-   from touching cubes then have the published volume and area to 1e-14.
-   Differences are ``first`` minus the layered union of the rest; intersections use
-   ``batch_boolean(..., OpType.Intersect)``.
+   concatenated into one mesh on arrays (evaluated sub-results join it through their
+   triangles), and the layers are fused by one ``batch_boolean(..., OpType.Add)``.  That batch
+   union is a real boolean: faces where two parts touch cancel, and parts sharing a face are
+   joined into one shell, so instanced cubes of a Menger sponge give one welded solid with the
+   published volume and area (level 3: 8000 cubes, to 1e-14).  A balanced tree of binary
+   ``+`` is *not* used: a binary union of operands that touch along faces and edges resolves
+   the coincidences one pair at a time and keeps a few internal faces (level 3: area 99.0398
+   instead of 99.0288).  Differences are ``first`` minus the layered union of the rest;
+   intersections use ``batch_boolean(..., OpType.Intersect)``.
 
 Planes
 ------
@@ -64,7 +55,6 @@ from procc.errors import BackendError
 _WELD_STEP = 2.0 ** -40       # weld tolerance, relative to the scene extent
 _WELD_SPAN = 16               # widest cluster welded, in weld tolerances
 _TOUCH = 1e-9                 # bbox inflation (relative to extent): touching parts overlap
-_GROW = 2.0 ** -33            # part inflation inside unions (relative to size), see _layer
 _MAX_CANDIDATES = 4_000_000   # candidate pairs tested at once when building the overlap graph
 _MAX_OVERLAPS = 20_000_000    # overlapping pairs kept in the overlap graph
 _MIN_SEGMENTS = 3
@@ -269,18 +259,33 @@ def mesh_arrays(m: Manifold) -> tuple[np.ndarray, np.ndarray]:
     return np.array(props[:, :3], dtype=np.float64, order="C"), tri.astype(np.int32)
 
 
+def _mesh64(verts: np.ndarray, faces: np.ndarray) -> manifold3d.Mesh64:
+    return manifold3d.Mesh64(np.ascontiguousarray(verts, dtype=np.float64).reshape(-1, 3),
+                             np.ascontiguousarray(faces, dtype=np.uint64).reshape(-1, 3))
+
+
+def _from_mesh(mesh: manifold3d.Mesh64) -> Manifold | None:
+    """The Manifold of a mesh, or None when manifold3d rejects it (not a closed manifold)."""
+    try:
+        return Manifold(mesh)
+    except manifold3d.ManifoldError:
+        return None
+
+
 def _to_manifold(verts: np.ndarray, faces: np.ndarray, what: str) -> Manifold:
-    mesh = manifold3d.Mesh64(np.ascontiguousarray(verts, dtype=np.float64),
-                             np.ascontiguousarray(faces, dtype=np.uint64))
-    m = Manifold(mesh)
-    if m.status() != manifold3d.Error.NoError:
-        raise BackendError(f"{what} is not a closed manifold mesh ({m.status().name})")
-    return m
+    mesh = _mesh64(verts, faces)
+    try:
+        return Manifold(mesh)
+    except manifold3d.ManifoldError as err:
+        raise BackendError(f"{what} is not a closed manifold mesh ({err.code.name})") from None
 
 
 def _check(m: Manifold, what: str) -> Manifold:
     """Force evaluation of ``m`` (see _eval_union) and check its status."""
-    m.num_tri()
+    try:
+        m.num_tri()
+    except manifold3d.ManifoldError as err:
+        raise BackendError(f"manifold3d failed on {what} ({err.code.name})") from None
     if m.status() != manifold3d.Error.NoError:
         raise BackendError(f"manifold3d failed on {what} ({m.status().name})")
     return m
@@ -617,12 +622,10 @@ class ManifoldBuilder:
             raise BackendError(f"mesh face indices must lie in 0..{len(v) - 1}")
         f = f.astype(np.int64)
         if s.solid:
-            mesh = manifold3d.Mesh64(np.ascontiguousarray(v), np.ascontiguousarray(f, np.uint64))
-            mesh.merge()              # seams with duplicated vertices are welded by position
-            solid = Manifold(mesh)
-            if solid.status() != manifold3d.Error.NoError:
-                raise BackendError(f"a mesh marked solid is not closed and manifold "
-                                   f"({solid.status().name})")
+            # seams with duplicated vertices are welded by position
+            solid = _from_mesh(_mesh64(v, f).merge())
+            if solid is None:
+                raise BackendError("a mesh marked solid is not closed and manifold")
             v, f = mesh_arrays(solid)
         self._meshes[id(s)] = (s, (v, f.astype(np.int64)))
         return v, f
@@ -867,12 +870,9 @@ class ManifoldBuilder:
         lo = np.min([it.verts.min(axis=(0, 1)) for it in items], axis=0)
         hi = np.max([it.verts.max(axis=(0, 1)) for it in items], axis=0)
         extent = max(float(np.abs(lo).max()), float(np.abs(hi).max()), 1e-300)
-        # the inflation follows the scene's size, but stays far above float noise when a small
-        # scene sits far from the origin
-        size = max(float(np.linalg.norm(hi - lo)), extent * 2.0 ** -12)
         if _plan(root, _TOUCH * extent):
             _weld(_all_items(root), _WELD_STEP * extent)
-        return _check(_eval(root, _GROW * size), "the scene")
+        return _check(_eval(root), "the scene")
 
 
 def _positive(x: float, what: str) -> None:
@@ -1048,43 +1048,29 @@ def _weld(items: list[_Items], tol: float) -> None:
             pos += n
 
 
-def _eval(node: _Node, grow: float) -> Manifold:
+def _eval(node: _Node) -> Manifold:
     if isinstance(node, _Union):
-        return _eval_union(node, grow)
+        return _eval_union(node)
     assert isinstance(node, _Op)
-    parts = [_eval(c, grow) for c in node.children]
+    parts = [_eval(c) for c in node.children]
     if node.op is ir.CsgOp.INTERSECTION:
         return _check(Manifold.batch_boolean(parts, manifold3d.OpType.Intersect), "an intersection")
     return _check(parts[0] - parts[1], "a difference")
 
 
-def _eval_union(node: _Union, grow: float) -> Manifold:
-    """Layered union (see the module docstring); ``grow`` is the inflation distance."""
+def _eval_union(node: _Union) -> Manifold:
+    """Layered union (see the module docstring): one batch union of the composed layers."""
     if not node.children:
         return Manifold()
     assert node.layers is not None
-    count = int(node.layers.max()) + 1
-    layers = [_layer(node, k, grow if count > 1 else 0.0) for k in range(count)]
-    while len(layers) > 1:
-        # a balanced tree of binary unions, each forced at once: manifold3d evaluates lazily
-        # and would flatten pending unions into one batch union, which composes touching
-        # operands and keeps their shared faces
-        nxt = [_check(layers[i] + layers[i + 1], "a union")
-               for i in range(0, len(layers) - 1, 2)]
-        if len(layers) % 2:
-            nxt.append(layers[-1])
-        layers = nxt
-    result = _check(layers[0], "a union")
-    return _snap(result, node, 4.0 * grow) if count > 1 else result
+    layers = [_layer(node, k) for k in range(int(node.layers.max()) + 1)]
+    if len(layers) == 1:
+        return _check(layers[0], "a union")
+    return _check(Manifold.batch_boolean(layers, manifold3d.OpType.Add), "a union")
 
 
-def _layer(node: _Union, k: int, grow: float) -> Manifold:
-    """The parts of layer ``k`` (pairwise disjoint): arrays concatenated, evaluated ops composed.
-
-    With ``grow > 0`` every item is scaled about its box centre so that each side of its box
-    moves out by ``grow``: parts that only touch then overlap by a sliver that the boolean
-    handles robustly (touching faces and edges do not: a checkerboard of cubes keeps internal
-    faces), and _snap removes the slivers afterwards."""
+def _layer(node: _Union, k: int) -> Manifold:
+    """The parts of layer ``k`` (pairwise disjoint) as one Manifold built from their arrays."""
     assert node.layers is not None
     arrays: list[Arrays] = []
     solids: list[Manifold] = []
@@ -1096,43 +1082,14 @@ def _layer(node: _Union, k: int, grow: float) -> Manifold:
         if not np.any(sel):
             continue
         if isinstance(c, _Items):
-            verts = c.verts[sel]
-            if grow > 0:
-                lo, hi = verts.min(axis=1, keepdims=True), verts.max(axis=1, keepdims=True)
-                mid, half = (lo + hi) / 2, np.maximum((hi - lo) / 2, grow)
-                verts = mid + (verts - mid) * (1.0 + grow / half)
             faces = np.where(c.flip[sel][:, None, None], c.faces[None, :, ::-1], c.faces[None])
-            arrays.append(_flatten(verts, faces))
+            arrays.append(_flatten(c.verts[sel], faces))
         else:
-            solids.append(_eval(c, grow))
-    if arrays:
-        v, f = _concat(arrays)
-        solids.append(_to_manifold(v, f, "a part"))
-    return solids[0] if len(solids) == 1 else Manifold.compose(solids)
-
-
-def _snap(result: Manifold, node: _Union, tol: float) -> Manifold:
-    """Move the union's vertices back onto the parts' own coordinates (undoing the inflation).
-
-    Every coordinate within ``tol`` of a coordinate of the union's (welded) input parts takes
-    that value; the slivers of the inflation collapse to zero area and manifold3d removes
-    them when the mesh is rebuilt.  If the rebuilt mesh were not manifold, the inflated result
-    is kept (it is off by at most ``tol / 4``)."""
-    verts, faces = mesh_arrays(result)
-    items = [c for c in node.children if isinstance(c, _Items)]
-    if not items or len(verts) == 0:
-        return result
-    for axis in range(3):
-        ref = np.unique(np.concatenate([it.verts[..., axis].ravel() for it in items]))
-        vals = verts[:, axis]
-        i = np.clip(np.searchsorted(ref, vals), 1, max(len(ref) - 1, 1))
-        below, above = ref[i - 1], ref[np.minimum(i, len(ref) - 1)]
-        near = np.where(vals - below <= above - vals, below, above)
-        verts[:, axis] = np.where(np.abs(near - vals) <= tol, near, vals)
-    mesh = manifold3d.Mesh64(verts, np.ascontiguousarray(faces, dtype=np.uint64))
-    snapped = Manifold(mesh)
-    snapped.num_tri()
-    return snapped if snapped.status() == manifold3d.Error.NoError else result
+            solids.append(_eval(c))
+    if len(solids) == 1 and not arrays:
+        return solids[0]
+    v, f = _concat(arrays + [mesh_arrays(m) for m in solids])
+    return _to_manifold(v, f, "a part")
 
 
 # ---------------------------------------------------------------------------------------------

@@ -276,7 +276,7 @@ def _gltf_arrays(g: _Geometry) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     boxes stay crisp and spheres smooth; open surfaces take area-weighted vertex normals."""
     pos, nrm, idx = [], [], []
     if g.solid_faces:
-        with_n = g.solid.calculate_normals(0, _SHARP).to_mesh64()
+        with_n = g.solid.calculate_normals(_SHARP).to_mesh64()
         props = np.asarray(with_n.vert_properties, dtype=float)
         pos.append(props[:, :3])
         nrm.append(props[:, 3:6])

@@ -2,12 +2,17 @@
 
 from __future__ import annotations
 
+import contextlib
 import difflib
 import functools
+import hashlib
+import os
 import re
+import sys
 from importlib import resources
 from typing import Callable, Iterator
 
+import lark
 import numpy as np
 from lark import Lark, Token, Tree
 from lark.exceptions import UnexpectedCharacters, UnexpectedInput, UnexpectedToken
@@ -53,12 +58,69 @@ def grammar_text() -> str:
     return resources.files("procc.dsl").joinpath("grammar.lark").read_text(encoding="utf-8")
 
 
+_LARK_OPTIONS = dict(parser="lalr", lexer="contextual", propagate_positions=True,
+                     start=["start", "word", "lecture_word"], maybe_placeholders=True)
+
+
+def _cache_key() -> str:
+    """The hash of everything the parser tables depend on."""
+    key = "\0".join([grammar_text(), repr(sorted(_LARK_OPTIONS.items())), lark.__version__,
+                     repr(sys.version_info[:2]), _RulesNewlines.__qualname__])
+    return hashlib.sha256(key.encode()).hexdigest()
+
+
+def _cache_file() -> str | None:
+    """Where the built parser is kept between runs: a per-user file named by the cache key, or
+    None when the folder cannot be made or written."""
+    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    folder = os.path.join(base, "procc")
+    try:
+        os.makedirs(folder, mode=0o700, exist_ok=True)
+    except OSError:
+        return None
+    if not os.access(folder, os.W_OK | os.X_OK):
+        return None
+    return os.path.join(folder, f"grammar-{_cache_key()[:24]}.lark")
+
+
+def _load_cached(path: str) -> Lark | None:
+    """The parser saved at ``path`` if it is ours and for this exact grammar, else None."""
+    try:
+        with open(path, "rb") as f:
+            if os.fstat(f.fileno()).st_uid != os.getuid():
+                return None
+            if f.readline().rstrip(b"\n") != _cache_key().encode():
+                return None
+            return Lark.load(f)
+    except Exception:  # a missing, truncated or foreign file only means building afresh
+        return None
+
+
+def _save_cached(parser: Lark, path: str) -> None:
+    """Write the parser to ``path`` atomically (a temporary file, then a rename); silent on
+    failure."""
+    tmp = f"{path}.{os.getpid()}.tmp"
+    try:
+        with open(tmp, "wb") as f:
+            f.write(_cache_key().encode() + b"\n")
+            parser.save(f)
+        os.replace(tmp, path)
+    except Exception:
+        with contextlib.suppress(OSError):
+            os.remove(tmp)
+
+
 @functools.lru_cache(maxsize=1)
 def get_parser() -> Lark:
-    """The cached LALR parser with positions for the whole language and for L-system words."""
-    return Lark(grammar_text(), parser="lalr", lexer="contextual", propagate_positions=True,
-                start=["start", "word", "lecture_word"], postlex=_RulesNewlines(),
-                maybe_placeholders=True)
+    """The LALR parser with positions for the whole language and for L-system words, loaded
+    from the per-user cache when it is there (building the tables takes about a second)."""
+    path = _cache_file()
+    parser = _load_cached(path) if path is not None else None
+    if parser is None:
+        parser = Lark(grammar_text(), postlex=_RulesNewlines(), **_LARK_OPTIONS)
+        if path is not None:
+            _save_cached(parser, path)
+    return parser
 
 
 def _keyword_as_name(err: UnexpectedInput) -> bool:

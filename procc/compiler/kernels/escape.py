@@ -20,8 +20,12 @@ for those points, in large batches), and the pool is compacted and refilled.  On
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
+from dataclasses import dataclass
 from enum import Enum
+from decimal import Decimal, localcontext
+from fractions import Fraction
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -30,6 +34,8 @@ __all__ = [
     "Palette",
     "apply_palette",
     "area_estimate",
+    "CriticalOrbit",
+    "critical_orbit",
     "escape_count",
     "julia",
     "mandelbrot",
@@ -465,6 +471,316 @@ def _as_complex(c: ArrayLike) -> complex:
     if not np.isfinite(value):
         raise ValueError(f"c must be finite, got {c!r}")
     return value
+
+
+# ---- the critical orbit: is the Julia set connected? ------------------------------------------
+
+_ORBIT_BUDGET = 1 << 20    # default number of orbit steps before an answer is "undecided"
+_ORBIT_BLOCK = 64          # steps between escape tests on the unchecked stretches of the orbit
+_MAX_PERIOD = 1 << 12      # longest cycle looked for (the probe window after step 2**k)
+_EXACT_STEPS = 64          # the exact orbit is followed this far at most ...
+_EXACT_BITS = 512          # ... and until a numerator or denominator is this long
+_CLOSE = 1e-7              # a return this close (relative) to the probe's start is tested ...
+_NEWTON = 40               # ... by Newton's method for a cycle through it
+_ATTRACTING = 1.0 - 1e-6   # a cycle whose |multiplier| is below this is attracting past rounding
+_DOUBT = 1e-6              # an escape is certain when the orbit's rounding error stays below this
+_MAX_DIGITS = 2000         # escapes in doubt are re-run in decimal arithmetic up to this precision
+
+
+@dataclass(frozen=True, slots=True)
+class CriticalOrbit:
+    """What the orbit of the critical point 0 under ``z**d + c`` says about the Julia set.
+
+    Attributes
+    ----------
+    connected : True or False, or None when the orbit did not decide within the budget.
+    escape : first n with ``|z_n| > bailout`` (then disconnected), else None.
+    reason : "escapes", "pre-periodic", "main cardioid", "period-2 bulb", "attracting cycle"
+        or "undecided".
+    period : period of the exact or attracting cycle, else None.
+    steps : orbit steps followed in floating point.
+    """
+
+    connected: bool | None
+    escape: int | None
+    reason: str
+    period: int | None
+    steps: int
+
+
+def critical_orbit(
+    c: ArrayLike, power: int = 2, budget: int = _ORBIT_BUDGET, bailout: float | None = None
+) -> CriticalOrbit:
+    """Decide whether the Julia set of ``z**power + c`` is connected (see the module notes).
+
+    Parameters
+    ----------
+    c : complex or array_like, shape (2,)
+        The constant, as a complex number or ``[re, im]``.
+    power : int
+        Exponent d, 2..16.
+    budget : int
+        Largest number of orbit steps followed in floating point (>= 1).
+    bailout : float or None
+        Escape radius; None means ``max(2, |c|)``.  Must be >= ``max(2, |c|)``.
+
+    Returns
+    -------
+    CriticalOrbit
+    """
+    cc = _as_complex(c)
+    r = max(2.0, abs(cc)) if bailout is None else float(bailout)
+    _check_iteration(budget, power, r)
+    if r < abs(cc):
+        raise ValueError(f"bailout {r} must be at least |c| = {abs(cc)}")
+    period = _exact_cycle(cc, power)
+    if period is not None:
+        return CriticalOrbit(True, None, "pre-periodic", period, 0)
+    region = _closed_cardioid_or_bulb(cc) if power == 2 else None
+    if region is not None:
+        return CriticalOrbit(True, None, region, None, 0)
+    return _follow(cc, power, int(budget), r * r)
+
+
+def _gauss_power(z: tuple[Fraction, Fraction], power: int) -> tuple[Fraction, Fraction]:
+    """``z**power`` for an exact complex number ``(re, im)`` of fractions."""
+    out, base, k = (Fraction(1), Fraction(0)), z, power
+    while k:
+        if k & 1:
+            out = (out[0] * base[0] - out[1] * base[1], out[0] * base[1] + out[1] * base[0])
+        base = (base[0] * base[0] - base[1] * base[1], 2 * base[0] * base[1])
+        k >>= 1
+    return out
+
+
+def _exact_cycle(c: complex, power: int) -> int | None:
+    """Period of the exact orbit of 0 (``c`` is a binary fraction) when it repeats early."""
+    cr, ci = Fraction(c.real), Fraction(c.imag)
+    z = (Fraction(0), Fraction(0))
+    seen = {z: 0}
+    for n in range(1, _EXACT_STEPS + 1):
+        zr, zi = _gauss_power(z, power)
+        z = (zr + cr, zi + ci)
+        if z in seen:
+            return n - seen[z]
+        if max(max(q.numerator.bit_length(), q.denominator.bit_length()) for q in z) > _EXACT_BITS:
+            return None
+        seen[z] = n
+    return None
+
+
+def _closed_cardioid_or_bulb(c: complex) -> str | None:
+    """"main cardioid" / "period-2 bulb" when ``c`` lies in the closed region (exact test)."""
+    x, y = Fraction(c.real), Fraction(c.imag)
+    xq = x - Fraction(1, 4)
+    q = xq * xq + y * y
+    if q * (q + xq) <= y * y / 4:
+        return "main cardioid"
+    if (x + 1) ** 2 + y * y <= Fraction(1, 16):
+        return "period-2 bulb"
+    return None
+
+
+def _map(z: complex, c: complex, power: int) -> complex:
+    """``z**power + c`` by multiplications (an overflow gives inf or NaN, never an exception)."""
+    if power == 2:
+        return z * z + c
+    out, base, k = 1 + 0j, z, power
+    while k:
+        if k & 1:
+            out *= base
+        base *= base
+        k >>= 1
+    return out + c
+
+
+def _run(z: complex, c: complex, power: int, k: int) -> complex:
+    if power == 2:
+        for _ in range(k):
+            z = z * z + c
+        return z
+    for _ in range(k):
+        z = _map(z, c, power)
+    return z
+
+
+def _inside(z: complex, r2: float) -> bool:
+    return z.real * z.real + z.imag * z.imag <= r2     # False for NaN
+
+
+def _first_escape(z: complex, c: complex, power: int, k: int, r2: float) -> int:
+    """The step 1..k from ``z`` at which the orbit first leaves the bailout disc."""
+    for m in range(1, k + 1):
+        z = _map(z, c, power)
+        if not _inside(z, r2):
+            return m
+    return k
+
+
+def _follow(c: complex, power: int, budget: int, r2: float) -> CriticalOrbit:
+    """Follow the orbit of 0 in blocks, probing for a cycle after steps 16, 32, 64 …"""
+    z, n, probe = 0j, 0, 16
+    while n < budget:
+        if n >= probe:
+            z, n, found = _probe(z, n, min(probe, _MAX_PERIOD, budget - n), c, power, r2,
+                                 budget)
+            if found is not None:
+                return found
+            probe *= 2
+            continue
+        k = min(_ORBIT_BLOCK, budget - n, probe - n)
+        start, z = z, _run(z, c, power, k)
+        if not _inside(z, r2):
+            return _settle(c, power, n + _first_escape(start, c, power, k, r2), budget, r2)
+        n += k
+    return CriticalOrbit(None, None, "undecided", None, n)
+
+
+def _probe(z: complex, n: int, k: int, c: complex, power: int, r2: float, budget: int
+           ) -> tuple[complex, int, CriticalOrbit | None]:
+    """Up to ``k`` steps tested one by one: an escape, or a return close to the start that
+    Newton's method turns into an attracting cycle, is an answer.  Returns (z, n, answer)."""
+    ref = z
+    tol2 = (_CLOSE * max(1.0, abs(ref))) ** 2
+    for p in range(1, k + 1):
+        z = _map(z, c, power)
+        if not _inside(z, r2):
+            return z, n + p, _settle(c, power, n + p, budget, r2)
+        d = z - ref
+        if d.real * d.real + d.imag * d.imag <= tol2:
+            period = _attracting_period(ref, c, power, p)
+            answer = None if period is None else CriticalOrbit(True, None, "attracting cycle",
+                                                                period, n + p)
+            return z, n + p, answer
+    return z, n + k, None
+
+
+def _settle(c: complex, power: int, m: int, budget: int, r2: float) -> CriticalOrbit:
+    """The answer for an orbit that escaped at step ``m`` in floating point: certain when the
+    rounding errors carried along the orbit stay small; otherwise the orbit is re-run in
+    decimal arithmetic, with as many digits as those errors call for, until an escape is
+    certain at some precision (undecided past ``_MAX_DIGITS``: near the boundary of the
+    Mandelbrot set rounding alone can make an orbit escape)."""
+    gain = _float_gain(c, power, m, r2)
+    digits, limit = 16, m
+    while not _certain(gain, digits):
+        need = 0.0 if gain is None else math.log10(gain) - math.log10(_DOUBT)
+        digits = max(2 * digits, int(need) + 20)
+        if digits > _MAX_DIGITS:
+            return CriticalOrbit(None, None, "undecided", None, limit)
+        limit = min(budget, 4 * limit + 4096)
+        got, gain = _decimal_escape(c, power, limit, r2, digits)
+        if got is None:
+            return CriticalOrbit(None, None, "undecided", None, limit)
+        m = got
+    return CriticalOrbit(False, m, "escapes", None, m)
+
+
+def _certain(gain: float | None, digits: int) -> bool:
+    """Whether an error of ``gain`` roundings (see :func:`_gain`) is below ``_DOUBT``."""
+    if gain is None:
+        return False
+    u_log = -53 * math.log10(2.0) if digits <= 16 else 1.0 - digits
+    return gain == 0.0 or math.log10(gain) + u_log <= math.log10(_DOUBT)
+
+
+def _gain(gain: float, a: float, a_next: float, ac: float, power: int) -> float:
+    """One step of the rounding-error bound, in units of one rounding: the step adds
+    ``4 (|z|**d + |c| + |z'|)`` and multiplies what came before by ``|f'(z)| = d |z|**(d-1)``."""
+    return power * a ** (power - 1) * gain + 4.0 * (a ** power + ac + a_next)
+
+
+def _near_circle(a: float, gain: float, r: float, digits: int) -> bool:
+    """Whether an error of ``gain`` roundings could put ``|z| = a`` on the other side of the
+    bailout circle (or the bound has overflowed)."""
+    if not math.isfinite(gain):
+        return True
+    u = 2.0 ** -53 if digits <= 16 else 10.0 ** max(1 - digits, -300)
+    return abs(a - r) <= u * gain
+
+
+def _float_gain(c: complex, power: int, m: int, r2: float) -> float | None:
+    """Largest rounding-error bound (:func:`_gain`) of the floating-point orbit up to step
+    ``m``, None when it could hide which side of the bailout circle a step is on."""
+    r, ac = math.sqrt(r2), abs(c)
+    z, gain, worst = 0j, 0.0, 0.0
+    for _ in range(m):
+        a = abs(z)
+        z = _map(z, c, power)
+        gain = _gain(gain, a, abs(z), ac, power)
+        if _near_circle(abs(z), gain, r, 16):
+            return None
+        worst = max(worst, gain)
+    return worst
+
+
+def _decimal_escape(c: complex, power: int, limit: int, r2: float, digits: int
+                    ) -> tuple[int | None, float | None]:
+    """First step <= ``limit`` at which the orbit of 0, computed with ``digits`` significant
+    digits, leaves the bailout disc (or None), and its rounding-error bound (:func:`_gain`;
+    None when it could hide which side of the bailout circle a step is on)."""
+    r, ac = math.sqrt(r2), abs(c)
+    gain, worst, a = 0.0, 0.0, 0.0
+    with localcontext() as ctx:
+        ctx.prec = digits
+        cr, ci, bound = Decimal(c.real), Decimal(c.imag), Decimal(r2)
+        x = y = Decimal(0)
+        for n in range(1, limit + 1):
+            x, y = _decimal_power(x, y, power)
+            x, y = x + cr, y + ci
+            mag2 = x * x + y * y
+            a_next = math.sqrt(float(mag2))
+            gain = _gain(gain, a, a_next, ac, power)
+            a = a_next
+            worst = max(worst, gain)
+            if _near_circle(a, gain, r, digits):
+                return (n if mag2 > bound else None), None
+            if mag2 > bound:
+                return n, worst
+    return None, worst
+
+
+def _decimal_power(x: Decimal, y: Decimal, power: int) -> tuple[Decimal, Decimal]:
+    ox, oy, k = Decimal(1), Decimal(0), power
+    while k:
+        if k & 1:
+            ox, oy = ox * x - oy * y, ox * y + oy * x
+        x, y = x * x - y * y, 2 * x * y
+        k >>= 1
+    return ox, oy
+
+
+def _cycle_map(w: complex, c: complex, power: int, p: int) -> tuple[complex, complex]:
+    """``f^p(w)`` and its derivative (the product of ``power * z**(power - 1)`` along)."""
+    df = 1 + 0j
+    for _ in range(p):
+        df *= power * (w if power == 2 else _map(w, 0j, power - 1))
+        w = _map(w, c, power)
+    return w, df
+
+
+def _attracting_period(z: complex, c: complex, power: int, p: int) -> int | None:
+    """Least period of an attracting cycle found by Newton's method on ``f^p(w) = w`` from
+    ``z``, or None (no convergence, or the cycle is not attracting beyond rounding doubt)."""
+    w = z
+    for _ in range(_NEWTON):
+        fw, dfw = _cycle_map(w, c, power, p)
+        if dfw == 1:
+            return None
+        step = (fw - w) / (dfw - 1)
+        w -= step
+        if not abs(step) > 1e-15 * max(1.0, abs(w)):
+            break
+    fw, lam = _cycle_map(w, c, power, p)
+    scale = max(1.0, abs(w))
+    if not (abs(fw - w) <= 1e-12 * scale and abs(lam) < _ATTRACTING):
+        return None
+    x = w
+    for q in range(1, p + 1):
+        x = _map(x, c, power)
+        if p % q == 0 and abs(x - w) <= 1e-9 * scale:
+            return q
+    return p
 
 
 def _interior_mask(values: FloatArray) -> NDArray[np.bool_]:

@@ -8,7 +8,7 @@ from procc.compiler.expr import BUILTINS, CONSTANTS, EXTERNAL_FUNCS, SYMBOL_FUNC
 from procc.compiler.schema import DECLS, SCENE, SYMBOLIC, Schema
 from procc.compiler.scope import ModuleScope
 from procc.dsl import ast
-from procc.errors import CheckError, ProcError
+from procc.errors import CheckError, ProcError, warn
 
 _DECL_HINT = {"place", "param", "let", "import", "scene", "repeat"}
 
@@ -58,6 +58,8 @@ class _Checker:
                 if f.default is not None:
                     self.expr(f.default, names)
             self.block(s.body, DECLS[s.kind], s.kind, names | self._defines(s.body))
+            if s.kind == "lsystem":
+                self.errors.extend(check_brackets(s))
         elif isinstance(s, ast.Place):
             self.shape_item(s.item, bound)
         elif isinstance(s, ast.Repeat):
@@ -139,6 +141,9 @@ class _Checker:
             return
         bound = bound | _RUNTIME.get((where, it.key), frozenset())
         for i, a in enumerate(it.args):
+            if i > 0 and it.key not in SYMBOLIC and self._stray_property(a.value, schema, where,
+                                                                         bound):
+                continue
             if i == 0 and it.key in SYMBOLIC and isinstance(a.value, (ast.Name, ast.Call)):
                 if isinstance(a.value, ast.Call):
                     for x in a.value.args:
@@ -153,6 +158,22 @@ class _Checker:
         if it.block is not None and sub is not None:
             self.block(it.block, sub, it.key if sub or it.key != "material" else "by_height",
                        bound)
+
+    def _stray_property(self, v: ast.Expr, schema: Schema, where: str,
+                        bound: frozenset[str]) -> bool:
+        """A misspelled property word after a value (`look_at [0, 2, 0] angel 40`) reads as one
+        more value of the property before it: report it as the property it resembles."""
+        if not isinstance(v, ast.Name) or len(v.parts) != 1:
+            return False
+        word = v.parts[0]
+        known = bound | self.top | set(CONSTANTS)
+        if word in known or did_you_mean(word, sorted(known)) is not None:
+            return False
+        hint = did_you_mean(word, sorted(schema))
+        if hint is None:
+            return False
+        self.err(f"unknown property '{word}' in {where}", v.span, hint)
+        return True
 
     def production(self, p: ast.Production, bound: frozenset[str]) -> None:
         names = set(bound)
@@ -228,3 +249,132 @@ def _calls(e: ast.Expr) -> Iterator[ast.Call]:
     for x in _walk(e):
         if isinstance(x, ast.Call):
             yield x
+
+
+# ---- brackets of L-system productions -----------------------------------------------------------
+
+_Profile = tuple[int, int]          # (net depth change, lowest depth reached) of a word
+_Symbols = list[tuple[str, ast.WModule]]
+_MAX_TRACED = 200                   # iterations beyond this are not traced for an empty pop
+
+
+def _unmatched(word: ast.Word) -> tuple[list[ast.WModule], list[ast.WModule]]:
+    """The ']' of ``word`` without a '[' before them, and the '[' it never closes."""
+    opened: list[ast.WModule] = []
+    stray: list[ast.WModule] = []
+    for m in word.items:
+        if m.kind == "push":
+            opened.append(m)
+        elif m.kind == "pop":
+            if opened:
+                opened.pop()
+            else:
+                stray.append(m)
+    return stray, opened
+
+
+def check_brackets(decl: ast.Decl) -> list[ProcError]:
+    """Warn at every production whose '[' and ']' do not pair up; an error when the derived word
+    certainly closes a branch that was never opened (the turtle would pop an empty stack)."""
+    blocks = [e for e in decl.body.entries if isinstance(e, ast.RulesBlock)]
+    fatal = _empty_pop(decl, blocks)
+    errors: list[ProcError] = []
+    if fatal is not None:
+        where = "the axiom" if fatal[1] is None else "this production"
+        errors.append(CheckError(
+            f"unbalanced brackets: this ']' closes a branch that was never opened (in {where}, "
+            f"lsystem '{decl.name}' pops an empty branch stack after {fatal[2]} "
+            f"iteration{'s' if fatal[2] != 1 else ''})", fatal[0].span,
+            "every ']' needs its '[' earlier in the same production"))
+    for rb in blocks:
+        for p in rb.productions:
+            stray, opened = _unmatched(p.successor)
+            if stray and (fatal is None or fatal[1] is not p):
+                warn("unbalanced brackets: this ']' closes a branch that its production did "
+                     "not open", stray[0].span,
+                     "a production should open and close its own branches")
+            if opened:
+                warn("unbalanced brackets: this '[' is never closed in its production",
+                     opened[-1].span, "the branch then runs to the end of the word; add its ']'")
+    return errors
+
+
+def _symbols(word: ast.Word, mods: object) -> _Symbols:
+    out: _Symbols = []
+    for m in word.items:
+        if m.kind in ("push", "pop"):
+            out.append(("[" if m.kind == "push" else "]", m))
+        elif m.kind == "module":
+            out.extend((name, m) for name, _ in mods.split(m))  # type: ignore[attr-defined]
+        else:
+            out.append((m.kind + ":" + m.text, m))
+    return out
+
+
+def _base(name: str) -> _Profile:
+    return (1, 0) if name == "[" else (-1, -1) if name == "]" else (0, 0)
+
+
+def _join(a: _Profile, b: _Profile) -> _Profile:
+    return a[0] + b[0], min(a[1], a[0] + b[1])
+
+
+def _empty_pop(decl: ast.Decl, blocks: list[ast.RulesBlock]
+               ) -> tuple[ast.WModule, ast.Production | None, int] | None:
+    """The ']' that pops an empty stack in the derived word, its production (None for the
+    axiom) and the iteration count, when the rules decide it whatever the random choices."""
+    from procc.compiler.gen_lsystem import Modules
+    entries = decl.body.entries
+    axiom = next((e.word for e in entries if isinstance(e, ast.ChunkItem) and e.key == "axiom"),
+                 None)
+    steps = next((e.args[0].value for e in entries if isinstance(e, ast.Item)
+                  and e.key == "iterations" and len(e.args) == 1), None)
+    if axiom is None or not isinstance(steps, ast.Num) or not 0 <= steps.value <= _MAX_TRACED:
+        return None
+    mods = Modules([a.value.parts[0] for e in entries if isinstance(e, ast.Item)
+                    and e.key == "modules" for a in e.args if isinstance(a.value, ast.Name)])
+    n = int(steps.value)
+    prods = [(rb.kind, p) for rb in blocks for p in rb.productions]
+    if all(_unmatched(p.successor) == ([], []) for _, p in prods):
+        return _find_pop(_symbols(axiom, mods), None, 0, 0, {}, [{}], n)  # rewriting keeps depths
+    rules: dict[str, tuple[ast.Production, _Symbols]] = {}
+    for kind, p in prods:
+        pred = _symbols(p.pred, mods)
+        if kind != "rules" or len(pred) != 1 or pred[0][0] in ("[", "]") or pred[0][0] in rules \
+                or any(x is not None for x in (p.guard, p.left, p.right, p.prob)):
+            return None        # a choice, a condition or a later rewriting decides the brackets
+        rules[pred[0][0]] = (p, _symbols(p.successor, mods))
+    return _find_pop(_symbols(axiom, mods), None, n, 0, rules, _profiles(rules, n), n)
+
+
+def _profiles(rules: dict[str, tuple[ast.Production, _Symbols]], n: int
+              ) -> list[dict[str, _Profile]]:
+    """table[k][name]: the profile of what symbol ``name`` becomes after k rewritings."""
+    table: list[dict[str, _Profile]] = [{name: (0, 0) for name in rules}]
+    for _ in range(n):
+        prev = table[-1]
+        level = {}
+        for name, (_, succ) in rules.items():
+            prof: _Profile = (0, 0)
+            for sym, _ in succ:
+                prof = _join(prof, prev.get(sym, _base(sym)))
+            level[name] = prof
+        table.append(level)
+    return table
+
+
+def _find_pop(word: _Symbols, owner: ast.Production | None, k: int, depth: int,
+              rules: dict[str, tuple[ast.Production, _Symbols]],
+              table: list[dict[str, _Profile]], n: int
+              ) -> tuple[ast.WModule, ast.Production | None, int] | None:
+    """Follow the rewriting down to the first ']' that takes the depth below zero."""
+    for name, m in word:
+        prof = table[k].get(name, _base(name)) if k > 0 else _base(name)
+        if depth + prof[1] >= 0:
+            depth += prof[0]
+            continue
+        if k == 0 or name not in rules:
+            return m, owner, n
+        prod, succ = rules[name]
+        return _find_pop(succ, prod, k - 1, depth, rules, table, n)
+    return None

@@ -332,8 +332,9 @@ class _ToAst(Transformer):  # type: ignore[type-arg]
     wsurface, wquery, wat = _wmod("surface"), _wmod("query"), _wmod("at")
 
     def _wplain(kind: str, text: str):  # type: ignore[no-untyped-def]
-        def f(self, ch: list[Any]) -> ast.WModule:  # type: ignore[no-untyped-def]
-            return ast.WModule(text, None, SourceSpan(self.path, 1, 1, 1, 2), kind)
+        @v_args(meta=True)
+        def f(self, meta: Any, ch: list[Any]) -> ast.WModule:  # type: ignore[no-untyped-def]
+            return ast.WModule(text, None, self.span(meta), kind)
         return f
 
     wpush, wpop = _wplain("push", "["), _wplain("pop", "]")
@@ -352,11 +353,17 @@ class _ToAst(Transformer):  # type: ignore[type-arg]
         return tuple(out)
 
     def _branch(turn: str):  # type: ignore[no-untyped-def]
-        def f(self, ch: list[Any]) -> tuple[ast.WModule, ...]:  # type: ignore[no-untyped-def]
+        @v_args(meta=True)
+        def f(self, meta: Any, ch: list[Any]  # type: ignore[no-untyped-def]
+              ) -> tuple[ast.WModule, ...]:
             inner = ch[0] if ch else ()
-            sp = inner[0].span if inner else SourceSpan(self.path, 1, 1, 1, 2)
-            return (ast.WModule("[", None, sp, "push"), ast.WModule(turn, None, sp, "symbol"),
-                    *inner, ast.WModule("]", None, sp, "pop"))
+            sp = self.span(meta)
+            opener = SourceSpan(self.path, sp.line, sp.column, sp.line, sp.column + 1)
+            closer = SourceSpan(self.path, sp.end_line, sp.end_column - 1, sp.end_line,
+                                sp.end_column)
+            return (ast.WModule("[", None, opener, "push"),
+                    ast.WModule(turn, None, opener, "symbol"),
+                    *inner, ast.WModule("]", None, closer, "pop"))
         return f
 
     lleft, lright = _branch("+"), _branch("-")
@@ -389,11 +396,7 @@ def _chunk_word(tok: Token | None, path: str, start: str, fallback: SourceSpan) 
 
 def _shift(m: ast.WModule, line: int, col: int) -> ast.WModule:
     s = m.span
-    if s.line == 1 and s.column == 1 and s.end_column == 2 and m.kind in (
-            "push", "pop", "poly_start", "poly_end"):
-        ns = SourceSpan(s.path, line, col, line, col + 1)
-    else:
-        ns = SourceSpan(s.path, line, col + s.column - 1, line, col + s.end_column - 1)
+    ns = SourceSpan(s.path, line, col + s.column - 1, line, col + s.end_column - 1)
     args = m.args
     if args is not None:
         args = tuple(_shift_expr(a, line, col) for a in args)

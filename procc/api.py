@@ -23,8 +23,8 @@ from procc.compiler.check import check_module
 from procc.compiler.evaluate import Evaluator, Options, evaluate
 from procc.compiler.scope import ModuleScope
 from procc.dsl.imports import Program, load_program, read_source
-from procc.errors import (BackendError, ProcError, ProcErrors, SourceSpan, collect_warnings,
-                          sort_key)
+from procc.errors import (BackendError, ProcError, ProcErrors, ProcWarning, SourceSpan,
+                          collect_warnings, sort_key)
 
 MESH_FORMATS = ("stl", "obj", "3mf", "glb", "gltf", "ply")
 FORMATS = ("pov", "png", "scad", "svg") + MESH_FORMATS
@@ -57,34 +57,119 @@ def _options(options: Options | None, kw: dict[str, Any]) -> Options:
     return opts
 
 
-def check(source: str | Program, options: Options | None = None, **kw: Any) -> Program:
-    """Parse and check; raise ProcErrors listing every problem found.  Returns the program."""
-    opts = _options(options, kw)
-    prog = _program(source, opts)
+def _name_errors(prog: Program, opts: Options) -> list[ProcError]:
+    """The name and property checks of compiler/check.py, for every module."""
     scopes: dict[str, ModuleScope] = {}
     errors: list[ProcError] = []
     for path in prog.modules:
         scope = ModuleScope(prog, path, scopes, opts.seed)
         scopes[path] = scope
         errors += check_module(scope)
+    return errors
+
+
+def _named(source: str | Program, opts: Options) -> Program:
+    """The program, its names and properties checked (evaluation checks the rest)."""
+    prog = _program(source, opts)
+    errors = _name_errors(prog, opts)
     if errors:
         raise ProcErrors(errors)
     return prog
 
 
+def _inside(span: SourceSpan, outer: SourceSpan) -> bool:
+    return span.path == outer.path and (outer.line, outer.column) <= (span.line, span.column) \
+        and (span.line, span.column) < (outer.end_line, outer.end_column)
+
+
+def _static_errors(prog: Program, opts: Options, known: list[ProcError]) -> list[ProcError]:
+    """The errors of evaluating in check mode, except those inside a top-level statement that
+    already has a name error (they are the same problem seen again)."""
+    found: list[ProcError] = []
+    try:
+        evaluate(prog, dataclasses.replace(opts, check_only=True))
+    except ProcErrors as err:
+        found = list(err.errors)
+    except ProcError as err:
+        found = [err]
+    spans = [e.span for e in known if e.span is not None]
+    poisoned = [s.span for m in prog.modules.values() for s in m.statements
+                if any(_inside(k, s.span) for k in spans)]
+    return [e for e in found if e.span is None or not any(_inside(e.span, p) for p in poisoned)]
+
+
+def _unique(diags: list[ProcError]) -> list[ProcError]:
+    """Sorted by file, line and column; the same message at the same place once."""
+    seen: set[tuple[str, str, SourceSpan | None]] = set()
+    out = []
+    for d in sorted(diags, key=sort_key):
+        key = (d.kind, d.message, d.span)
+        if key not in seen:
+            seen.add(key)
+            out.append(d)
+    return out
+
+
+MAX_SHOWN = 20
+
+
+def capped(diags: list[ProcError], limit: int = MAX_SHOWN) -> list[ProcError]:
+    """The first ``limit`` diagnostics and, if there were more, a last line counting them."""
+    if len(diags) <= limit:
+        return list(diags)
+    rest = diags[limit:]
+    n_err = sum(1 for d in rest if not isinstance(d, ProcWarning))
+    parts = [f"{n} {w}{'s' if n > 1 else ''}" for n, w in
+             ((n_err, "error"), (len(rest) - n_err, "warning")) if n]
+    kind = ProcError if n_err else ProcWarning
+    return list(diags[:limit]) + [kind(f"{' and '.join(parts)} more, not shown")]
+
+
+def _diagnostics(source: str | Program, opts: Options) -> tuple[Program | None,
+                                                                  list[ProcError]]:
+    with collect_warnings() as warnings:
+        try:
+            prog = _program(source, opts)
+        except ProcErrors as err:
+            return None, _unique(list(err.errors) + warnings)
+        except ProcError as err:
+            return None, _unique([err, *warnings])
+        errors = _name_errors(prog, opts)
+        errors += _static_errors(prog, opts, errors)
+    return prog, _unique(errors + warnings)
+
+
+def diagnose(source: str | Program, options: Options | None = None, **kw: Any
+             ) -> list[ProcError]:
+    """Every error and warning the full check finds (see :func:`check`), sorted by place.
+    Never raises for bad input: a file that cannot be read or parsed gives that error."""
+    return _diagnostics(source, _options(options, kw))[1]
+
+
+def check(source: str | Program, options: Options | None = None, **kw: Any) -> Program:
+    """Every static check compile runs, without running the generators' kernels: names,
+    types, vector sizes, ranges, colliders, materials, imports.  Raises ProcErrors listing
+    every error (at most 20 and a count of the rest); returns the program."""
+    opts = _options(options, kw)
+    prog = _program(source, opts)          # a file that cannot be read or parsed: that error
+    errors = [d for d in _diagnostics(prog, opts)[1] if not isinstance(d, ProcWarning)]
+    if errors:
+        raise ProcErrors(capped(errors))
+    return prog
+
+
 def build(source: str | Program, options: Options | None = None, **kw: Any) -> ir.Scene:
-    """Check and evaluate a scene into the IR (geometry, materials, camera …)."""
+    """Check names and evaluate a scene into the IR (geometry, materials, camera …)."""
     opts = _options(options, kw)
     with collect_warnings() as found:
-        prog = check(source, opts)
-        scene = evaluate(prog, opts)
+        scene = evaluate(_named(source, opts), opts)
     return dataclasses.replace(scene, warnings=tuple(sorted(found, key=sort_key)))
 
 
 def evaluator(source: str | Program, options: Options | None = None, **kw: Any) -> Evaluator:
     """An evaluator that has built the scene, for tools that need the per-object extras."""
     opts = _options(options, kw)
-    prog = check(source, opts)
+    prog = _named(source, opts)
     from procc.compiler import generators  # noqa: F401  (registers builders)
     ev = Evaluator(prog, opts)
     ev.scene = ev.run()  # type: ignore[attr-defined]
@@ -206,5 +291,5 @@ def _render_temp(scene: ir.Scene, png: str, renderer: str, folder: str, size: tu
             os.unlink(tmp)
 
 
-__all__ = ["load", "check", "build", "emit", "write", "render", "Options", "ProcError",
+__all__ = ["load", "check", "diagnose", "build", "emit", "write", "render", "Options", "ProcError",
            "ProcErrors", "SourceSpan", "evaluator"]

@@ -191,7 +191,12 @@ def run(command: str | None, args: argparse.Namespace, sources: dict[str, str]) 
     if command is None:
         return cmd_compile(args, opts)
     if command == "check":
-        api.check(args.file, opts)
+        diags = api.diagnose(args.file, opts)
+        for d in api.capped(diags):
+            print(format_error(d, sources or _sources_of(d)), file=sys.stderr)
+        failing = [d for d in diags if d.kind == "error" or getattr(args, "werror", False)]
+        if failing:
+            return 1
         if not args.quiet:
             print(f"{args.file}: ok")
         return 0

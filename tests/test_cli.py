@@ -228,7 +228,8 @@ def test_traceback_only_with_debug(proc_file: ProcFile) -> None:
     plain = run_procc("check", str(src))
     plain_build = run_procc(str(src), "-o", str(src.with_suffix(".pov")))
     debug = run_procc(str(src), "-o", str(src.with_suffix(".pov")), "--debug")
-    assert plain.returncode == 0                          # check does not evaluate
+    assert plain.returncode == 1 and "Traceback" not in plain.stderr   # check is the full check
+    assert plain.stderr.startswith(f"{src}:1:14: error: the expression gives inf")
     assert plain_build.returncode == 1 and "Traceback" not in plain_build.stderr
     assert plain_build.stderr.startswith(f"{src}:1:14: error: the expression gives inf")
     assert debug.returncode == 1 and "Traceback (most recent call last)" in debug.stderr

@@ -19,9 +19,11 @@ from procc.compiler import ir
 from procc.compiler.expr import CallValue, Symbol, Value, describe, did_you_mean
 from procc.compiler.props import Props, as_float, as_vec
 from procc.compiler.scope import (ChainResolver, DeclInstance, DeclRef, ModuleScope,
-                                  apply_overrides, derive_rng, eval_in)
+                                  apply_overrides, block_names, decl_rng, derive_rng, eval_in,
+                                  iteration_name, lazy_rng)
 from procc.dsl import ast
 from procc.dsl.imports import Program
+from procc.limits import LIMIT
 from procc.errors import EvalError, LimitExceeded, ProcError, ProcErrors, SourceSpan
 
 
@@ -32,13 +34,23 @@ class Options:
     seed: int = 0
     defines: dict[str, Value] = field(default_factory=dict)
     search: list[str] = field(default_factory=list)
-    max_modules: int = 20_000_000
-    max_repeat: int = 1_000_000
-    max_particles: int = 5_000_000
-    max_triangles: int = 50_000_000
+    # the limits (procc/limits.py is the table: defaults, what each counts, its flag)
+    max_modules: int = LIMIT["modules"]
+    max_repeat: int = LIMIT["repeat"]
+    max_particles: int = LIMIT["particles"]
+    max_steps: int = LIMIT["steps"]
+    max_work: int = LIMIT["work"]
+    max_cells: int = LIMIT["cells"]
+    max_triangles: int = LIMIT["triangles"]
+    max_image: int = LIMIT["image"]
+    max_nesting: int = LIMIT["nesting"]
+    max_source: int = LIMIT["source"]
+    max_imports: int = LIMIT["imports"]
     size: tuple[int, int] | None = None
     quality: int | None = None
     progress: bool = False
+    # check mode: evaluate and validate everything, run no generator kernel, collect errors
+    check_only: bool = False
 
 
 @dataclass
@@ -86,6 +98,22 @@ class GenContext:
     def material(self, value: Value, span: SourceSpan) -> str:
         return self.ev.material_name(value, span)
 
+    @property
+    def checking(self) -> bool:
+        """Check mode: read and validate every property, then return :meth:`stand_in`."""
+        return self.ev.options.check_only
+
+    def stand_in(self, material: str | None = None) -> Built:
+        """What a builder returns in check mode instead of running its kernel: no geometry,
+        no statistics, ``extra["checked"]`` set (consumers needing the real result stop)."""
+        return Built(ir.Placed(ir.Group(()), material=material, name=self.name,
+                               origin=self.decl.span), {}, {"checked": True})
+
+
+class Unbuilt(Exception):
+    """Raised in check mode by a builder that needs the real result of a generator that was
+    only checked (a stand-in): the builder stops there, having checked what it read."""
+
 
 PRIMITIVES = ("sphere", "box", "cylinder", "cone", "torus", "plane", "mesh")
 
@@ -105,32 +133,56 @@ class Evaluator:
         self.building: set[str] = set()
         self.assets: dict[str, bytes] = {}
         self.repeat_count = 0
-        self._uses: dict[tuple[str, int, int], int] = {}
+        self._here: tuple[str, ...] = ("unplaced",)   # the statement a shape function serves
 
-    def rng_for(self, kind: str, span: SourceSpan) -> np.random.Generator:
-        """A stream for the n-th evaluation of the construct at ``span`` (each repeat
-        iteration draws its own values, and the same file always draws the same ones)."""
-        key = (kind, span.line, span.column)
-        n = self._uses.get(key, 0)
-        self._uses[key] = n + 1
-        # the file's name, not its spelled path: `procc x.proc` and `procc /abs/x.proc` agree
-        return derive_rng(self.options.seed, kind, os.path.basename(span.path), str(span.line),
-                          str(span.column), str(n))
+    def rng_for(self, kind: str, span: SourceSpan | None = None,
+                at: tuple[str, ...] | None = None) -> np.random.Generator:
+        """The ``kind`` stream (``place``, ``primitive``, ``args`` …) of the statement named
+        ``at``: the iterations of the repeats around it and its structural name (see
+        ``scope.block_names``), never its file, line or column (``span`` is unused).  Without
+        ``at``, the statement a shape function is serving."""
+        names = self._here if at is None else at
+        return lazy_rng(self.options.seed, "stmt", *names, kind)
 
     # -- entry point --
     def run(self) -> ir.Scene:
-        errors = list(self.main.errors)
-        if errors:
-            raise ProcErrors(errors)
-        apply_overrides(self.main, self.options.defines)
+        """The scene.  In check mode an error stops only its own top-level statement or
+        declaration: every one is evaluated and the errors are raised together."""
+        self.errors: list[ProcError] = []
+        if self.main.errors and not self.options.check_only:
+            raise ProcErrors(list(self.main.errors))   # (check mode: check.py reports them)
+        self.guard(apply_overrides, self.main, self.options.defines)
         for name in self.main.params:           # report bad constants even when unused
-            self.main.param_value(name)
-        settings = self.scene_settings()
-        objects = list(self.statements(self.main.module.statements, self.main))
+            self.guard(self.main.param_value, name)
+        for decl in self.main.decls.values():   # and bad materials
+            if decl.kind == "material" and not decl.formals:
+                self.guard(build_material, DeclRef(decl, self.main), decl.name,
+                           self.options.seed)
+        settings = self.guard(self.scene_settings) or {}
+        if self.options.check_only:
+            objects = [o for s in self.main.module.statements
+                       for o in self.guard(lambda: list(self.statements((s,), self.main)))
+                       or ()]
+        else:
+            objects = list(self.statements(self.main.module.statements, self.main))
+        if self.errors:
+            raise ProcErrors(self.errors)
         stats = tuple(b.stats for b in self.built.values() if b.stats)
         return ir.Scene(objects=tuple(objects), declarations=dict(self.declarations),
                         materials=dict(self.materials), assets=dict(self.assets),
                         source=self.program.main, stats=stats, **settings)
+
+    def guard(self, fn: Callable[..., Any], *args: Any) -> Any:
+        """``fn(*args)``; in check mode a ProcError is collected (and None returned)."""
+        if not self.options.check_only:
+            return fn(*args)
+        try:
+            return fn(*args)
+        except ProcErrors as err:
+            self.errors.extend(err.errors)
+        except ProcError as err:
+            self.errors.append(err)
+        return None
 
     # -- the scene block --
     def scene_settings(self) -> dict[str, Any]:
@@ -184,21 +236,30 @@ class Evaluator:
         return "ground"
 
     # -- statements --
-    def statements(self, stmts: tuple[ast.Stmt, ...], resolver: Any) -> Iterator[ir.Placed]:
+    def statements(self, stmts: tuple[ast.Stmt, ...], resolver: Any, at: tuple[str, ...] = (),
+                   names: dict[int, str] | None = None) -> Iterator[ir.Placed]:
+        """Evaluate statements of the main module; ``at`` names the iterations around them and
+        ``names`` the statements (the whole top level's, counted through repeats, even when
+        only some of its statements are evaluated)."""
+        names = block_names(self.main.module.statements) if names is None else names
         for s in stmts:
             if isinstance(s, ast.Place):
-                yield self.shape_item(s.item, resolver)
+                yield self.shape_item(s.item, resolver, (*at, names[id(s.item)]))
             elif isinstance(s, ast.Repeat):
-                for bound in self.loop(s.vars, s.where, resolver, s.span):
-                    yield from self.statements(s.body, ChainResolver(bound, resolver))
+                for bound in self.loop(s.vars, s.where, resolver, s.span, (*at, names[id(s)])):
+                    yield from self.statements(s.body, ChainResolver(bound, resolver),
+                                               (*at, iteration_name(bound)), names)
             elif isinstance(s, (ast.Decl, ast.Param)) and resolver is not self.main:
                 raise EvalError("declarations belong at the top level, not inside repeat",
                                 s.span)
 
     def loop(self, vars: tuple[ast.LoopVar, ...], where: ast.Expr | None, resolver: Any,
-             span: SourceSpan) -> Iterator[dict[str, Value]]:
-        """Expand ``repeat i in a..b, j in c..d where cond`` (inclusive ranges, nested)."""
-        rng = derive_rng(self.options.seed, "repeat", str(span.line), str(span.column))
+             span: SourceSpan, at: tuple[str, ...] | None = None) -> Iterator[dict[str, Value]]:
+        """Expand ``repeat i in a..b, j in c..d where cond`` (inclusive ranges, nested).  ``at``
+        names the repeat; the ranges draw from its stream and ``where`` from each iteration's.
+        A repeat in a declaration's body is named by its variables."""
+        at = ("unplaced", "repeat " + ",".join(v.name for v in vars)) if at is None else at
+        rng = self.rng_for("range", span, at)
         ranges = []
         total = 1
         for v in vars:
@@ -217,7 +278,8 @@ class Evaluator:
         for combo in itertools.product(*ranges):
             bound = {n: float(c) for n, c in zip(names, combo)}
             if where is not None:
-                ok = eval_in(where, ChainResolver(bound, resolver), rng)
+                ok = eval_in(where, ChainResolver(bound, resolver),
+                             self.rng_for("where", span, (*at, iteration_name(bound))))
                 if not isinstance(ok, (bool, np.bool_, int, float)):
                     raise EvalError(f"'where' must be a condition (true or false), got "
                                     f"{describe(ok)}", where.span)
@@ -230,11 +292,13 @@ class Evaluator:
             yield bound
 
     # -- shapes --
-    def shape_item(self, item: ast.ShapeItem, resolver: Any) -> ir.Placed:
-        placed = self.shape(item.shape, resolver)
+    def shape_item(self, item: ast.ShapeItem, resolver: Any, at: tuple[str, ...]
+                   ) -> ir.Placed:
+        """One placed shape; ``at`` is its structural name (see ``rng_for``)."""
+        placed = self.shape(item.shape, resolver, at)
         m = placed.transform
         material = placed.material
-        rng = self.rng_for("place", item.span)
+        rng = self.rng_for("place", item.span, at)
         for mod in item.modifiers:
             if mod.key in ("material", "texture"):
                 v = eval_in(mod.value, resolver, rng, symbols_ok=True)
@@ -244,9 +308,9 @@ class Evaluator:
             m = transform_of(mod.key, v, mod.value.span) @ m
         return ir.Placed(placed.shape, m, material, placed.name, item.span)
 
-    def shape(self, shape: ast.Shape, resolver: Any) -> ir.Placed:
+    def shape(self, shape: ast.Shape, resolver: Any, at: tuple[str, ...]) -> ir.Placed:
         if isinstance(shape, ast.CsgShape):
-            kids = tuple(self.csg_children(shape.children, resolver))
+            kids = tuple(self.csg_children(shape.children, resolver, at))
             if not kids:
                 raise EvalError(f"'{shape.op}' needs at least one shape", shape.span)
             if shape.op == "group":
@@ -265,8 +329,9 @@ class Evaluator:
         call = shape.call
         name = call.name.dotted
         if name in PRIMITIVES:
-            return self.primitive(call, resolver)
+            return self.primitive(call, resolver, at)
         if name in SHAPE_FUNCS:
+            self._here = at
             return SHAPE_FUNCS[name](self, call, resolver)
         try:
             target = resolver.lookup(call.name.parts, call.name.span)
@@ -277,18 +342,23 @@ class Evaluator:
         if not isinstance(target, DeclRef):
             raise EvalError(f"'{name}' is {describe(target)}, not a shape", call.span)
         _no_repeated_names(call)
-        rng = self.rng_for("args", call.span)
+        rng = self.rng_for("args", call.span, at)
         args = [eval_in(a, resolver, rng) for a in call.args]
         kwargs = {k: eval_in(v, resolver, rng) for k, v in call.kwargs}
         return self.place_value(target.call_value(args, kwargs, call.span), call.span)
 
-    def csg_children(self, items: tuple[Any, ...], resolver: Any) -> Iterator[ir.Placed]:
+    def csg_children(self, items: tuple[Any, ...], resolver: Any, at: tuple[str, ...],
+                     names: dict[int, str] | None = None) -> Iterator[ir.Placed]:
+        """The children of a CSG shape named ``at``: a block of their own, as in
+        ``statements``."""
+        names = block_names(items) if names is None else names
         for it in items:
             if isinstance(it, ast.ShapeRepeat):
-                for bound in self.loop(it.vars, it.where, resolver, it.span):
-                    yield from self.csg_children(it.children, ChainResolver(bound, resolver))
+                for bound in self.loop(it.vars, it.where, resolver, it.span, (*at, names[id(it)])):
+                    yield from self.csg_children(it.children, ChainResolver(bound, resolver),
+                                                 (*at, iteration_name(bound)), names)
             else:
-                yield self.shape_item(it, resolver)
+                yield self.shape_item(it, resolver, (*at, names[id(it)]))
 
     def place_value(self, v: Value, span: SourceSpan) -> ir.Placed:
         if isinstance(v, DeclRef):
@@ -320,6 +390,8 @@ class Evaluator:
             ctx = self.gen_context(inst)
             try:
                 built = builder(ctx)
+            except Unbuilt:
+                built = ctx.stand_in()
             except ProcError:
                 raise
             except (ValueError, FloatingPointError, OverflowError, ZeroDivisionError) as err:
@@ -329,8 +401,12 @@ class Evaluator:
                                     f"sizes", decl.name_span) from None
         finally:
             self.building.discard(key)
-        built.stats.setdefault("name", key)
-        built.stats.setdefault("kind", decl.kind)
+        if self.options.check_only:     # nothing built in check mode is the real result
+            built.stats.clear()
+            built.extra["checked"] = True
+        else:
+            built.stats.setdefault("name", key)
+            built.stats.setdefault("kind", decl.kind)
         self.built[key] = built
         # The declaration is bare geometry; its default material travels with each placement,
         # so `place x material m` can repaint it.
@@ -342,7 +418,7 @@ class Evaluator:
         decl = inst.ref.decl
         scope = inst.ref.scope
         bindings: dict[str, Value] = {}
-        rng = derive_rng(self.options.seed, inst.ref.qualified)
+        rng = decl_rng(self.options.seed, inst.ref.qualified)
         for f in decl.formals or ():
             given = dict(inst.args)
             if f.name in given:
@@ -354,14 +430,14 @@ class Evaluator:
         resolver = ChainResolver(bindings, scope)
         own = Props(decl.body, resolver, rng, decl.span)
         if own.has("seed"):      # `seed N` picks another member of a stochastic family
-            rng = derive_rng(self.options.seed, inst.ref.qualified, str(own.int("seed")))
+            rng = decl_rng(self.options.seed, inst.ref.qualified, own.int("seed"))
         return GenContext(self, inst, resolver, rng, Props(decl.body, resolver, rng, decl.span))
 
     # -- primitives --
-    def primitive(self, call: ast.Call, resolver: Any) -> ir.Placed:
+    def primitive(self, call: ast.Call, resolver: Any, at: tuple[str, ...]) -> ir.Placed:
         name = call.name.dotted
         _no_repeated_names(call)
-        rng = self.rng_for("primitive", call.span)
+        rng = self.rng_for("primitive", call.span, at)
         args = [eval_in(a, resolver, rng) for a in call.args]
         kw = {k: eval_in(v, resolver, rng) for k, v in call.kwargs}
         spans = [a.span for a in call.args] + [v.span for _, v in call.kwargs]

@@ -895,6 +895,15 @@ def build_ecosystem(ctx: GenContext) -> Built:
     field0, sim0 = copy.deepcopy(field_rng), copy.deepcopy(sim_rng)
     streams = _Streams(field_rng)
     eco = read_ecosystem(ctx, streams)
+    if ctx.checking:                   # no simulation: each species' model is checked once
+        for sp in eco.species:
+            value = _model_value(sp, np.array([sp.spec.radius, float(eco.spec.steps)]))
+            if isinstance(value, DeclRef):
+                value = value.call_value([], {}, sp.model.span)
+            if isinstance(value, DeclInstance):       # as placed: `age` made whole
+                value = lod_instance(value, 0, ctx.rng, sp.model.span)
+            declare_model(ctx, value, sp.model.span)
+        return ctx.stand_in()
     res = _simulate(ctx, eco, sim_rng)
     pl = place_plants(ctx, eco, res, cluster_rng, place_rng)
     names = res.species_names

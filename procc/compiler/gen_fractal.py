@@ -467,8 +467,12 @@ def _deterministic(ctx: GenContext, p: Props, ms: MapSet, base: _Base
         for k in np.flatnonzero(np.abs(dets) < 1e-12):
             raise EvalError(f"map {k + 1}{ms.labels[k]} is singular: it flattens the base shape",
                             ms.spans[k], hint="use method chaos, or base point")
-    xf = K.deterministic(maps3, depth, max_items=limit)
     width = p.num("width", 0.02, lo=0.0, lo_open=True)
+    if ctx.checking:                   # check mode: the copies are not made
+        if base.kind == "point":
+            p.num("point_radius", width / 2, lo=0.0, lo_open=True)
+        return ir.Group(()), {}
+    xf = K.deterministic(maps3, depth, max_items=limit)
     stats: dict[str, Any] = {"depth": depth, "copies": count}
     if base.kind == "segment":
         a = xf[:, :3, :3] @ np.array([-0.5, 0.0, 0.0]) + xf[:, :3, 3]
@@ -499,6 +503,9 @@ def _chaos(ctx: GenContext, p: Props, ms: MapSet) -> tuple[ir.Shape, dict[str, A
         raise LimitExceeded(f"ifs '{ctx.decl.name}' asks for {n:,} points, more than the limit "
                             f"of {limit:,}", n_it.span if n_it else ctx.decl.name_span,
                             hint="lower points, or raise the limit with --max-particles N")
+    if ctx.checking:                   # check mode: the game is not played
+        p.num("point_radius", 1.0, lo=0.0, lo_open=True)
+        return ir.Group(()), {}, np.zeros((0, ms.dim))
     pts = K.chaos_game(ms.maps, ms.probs, n, ctx.rng)
     pts3 = np.column_stack([pts, np.zeros(n)]) if pts.shape[1] == 2 else pts
     extent = float(np.ptp(pts3, axis=0).max()) or 1.0
@@ -528,6 +535,8 @@ def build_ifs(ctx: GenContext) -> Built:
         shape, stats = _deterministic(ctx, p, ms, base)
     else:
         shape, stats, points = _chaos(ctx, p, ms)
+    if ctx.checking:
+        return ctx.stand_in(_ifs_material(ctx, p))
     cells = _cell_box_dimension(ms, base) if method == "deterministic" else None
     if cells is not None:
         dim, sizes = cells[0], list(cells[1])
@@ -631,6 +640,8 @@ def build_escape(ctx: GenContext) -> Built:
                             f"up to 16384 x 16384)", it.span if it else ctx.decl.name_span,
                             hint="lower the resolution or the iterations")
     power = p.int("power", 3 if kind == "multibrot" else 2, lo=2, hi=16)
+    if ctx.checking:                   # check mode: a tiny image (a texture, a relief's source)
+        w, h, iters = min(w, 4), min(h, 4), min(iters, 8)
     smooth = p.boolean("smooth", True)
     palette, cycles = _palette(p)
     c = complex(*p.vec("c", (0.353, 0.288), size=2)) if julia else None

@@ -215,6 +215,8 @@ def build_lightning(ctx: GenContext) -> Built:
                             f"than the limit of {limit:,}", it.span if it else ctx.decl.name_span,
                             hint="lower levels or branches, or raise the limit with "
                                  "--max-repeat N")
+    if ctx.checking:                   # check mode: the bolt is not drawn
+        return ctx.stand_in(_material(ctx, p))
     legs = displaced_polylines(path[:-1], path[1:], levels, rough, amp, ctx.rng)
     main = np.concatenate([legs[0]] + [leg[1:] for leg in legs[1:]])[None]
     gens: list[tuple[np.ndarray, np.ndarray]] = [(main, np.array([width / 2]))]

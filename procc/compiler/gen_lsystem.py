@@ -504,6 +504,10 @@ def _surface(ctx: GenContext, name: str, span: SourceSpan) -> str:
 @generator("lsystem")
 def build_lsystem(ctx: GenContext) -> Built:
     spec = read_spec(ctx)
+    if ctx.checking:                   # no derivation: every ~surface the rules name is checked
+        for sname in spec.surfaces:
+            _surface(ctx, sname, spec.span)
+        return ctx.stand_in(spec.default_material)
     opts = ctx.options
     word = derive(spec, spec.iterations, ctx.rng, opts.max_modules, spec.name)
     drawn = _homomorphism(spec, word, ctx.rng, opts.max_modules)
@@ -584,8 +588,9 @@ def _scaled(res: T.TurtleResult, s: float) -> T.TurtleResult:
 
 
 def _fresh_rng(ctx: GenContext) -> np.random.Generator:
-    from procc.compiler.scope import derive_rng
-    return derive_rng(ctx.options.seed, ctx.inst.ref.qualified)
+    from procc.compiler.scope import decl_rng      # the build's stream, `seed N` included
+    member = ctx.props.int("seed") if ctx.props.has("seed") else None
+    return decl_rng(ctx.options.seed, ctx.inst.ref.qualified, member)
 
 
 @generator("surface")

@@ -27,7 +27,7 @@ from scipy import ndimage
 
 from procc import progress
 from procc.compiler import ir
-from procc.compiler.evaluate import Built, GenContext, generator, make_primitive
+from procc.compiler.evaluate import Built, GenContext, Unbuilt, generator, make_primitive
 from procc.compiler.expr import (EXTERNAL_FUNCS, CallValue, Compiled, Ctx, ExprCompiler, Symbol,
                                  Value, describe, did_you_mean)
 from procc.compiler.kernels import cloth as C
@@ -39,7 +39,6 @@ from procc.compiler.scope import DeclInstance, DeclRef
 from procc.dsl import ast
 from procc.errors import EvalError, LimitExceeded, SourceSpan
 
-MAX_STEPS = 10_000_000          # time steps of one simulation (duration / dt)
 MAX_GRID = 256                  # cells along the longest side of a media / blobs grid
 
 # ---- the block's entries, with keyword-split properties joined again --------------------------
@@ -296,6 +295,8 @@ def _surface_mesh(ctx: GenContext, v: Value, span: SourceSpan, what: str = "surf
         v = v.call_value([], {}, span)
     if isinstance(v, DeclInstance):
         name = ctx.ev.build(v, span)
+        if ctx.ev.built[name].extra.get("checked"):
+            raise Unbuilt(name)       # check mode: its triangles are not made
         placed = ctx.ev.built[name].placed
         return _shape_triangles(ctx, placed.shape, placed.transform, span, what)
     raise EvalError(f"{what} takes a shape such as sphere(1) or a declared object, got "
@@ -1451,15 +1452,16 @@ _INTEGRATORS = [m.value for m in K.Integrator]
 
 
 def _steps(p: Props, name: str, default_dt: float, default_duration: float,
-           span: SourceSpan) -> tuple[int, float, float]:
+           span: SourceSpan, max_steps: int) -> tuple[int, float, float]:
     dt = p.num("dt", default_dt, lo=0.0, lo_open=True)
     duration = p.num("duration", default_duration, lo=0.0, lo_open=True)
     steps = max(1, math.ceil(duration / dt - 1e-9))
-    if steps > MAX_STEPS:
+    if steps > max_steps:
         it = p.item("dt") or p.item("duration")
         raise LimitExceeded(f"{name}: duration {duration:g} s with dt {dt:g} s is {steps:,} steps, "
-                            f"more than {MAX_STEPS:,}", it.span if it else span,
-                            hint="use a larger dt or a shorter duration")
+                            f"more than {max_steps:,}", it.span if it else span,
+                            hint="use a larger dt or a shorter duration, or raise the limit "
+                                 "with --max-steps N")
     return steps, duration / steps, duration
 
 
@@ -1523,7 +1525,7 @@ def read_particles(ctx: GenContext) -> tuple[SimSpec, list[RenderSpec], ColourBy
     colliders = read_colliders(ctx, p, ents, sphere_r)
     integrator = K.Integrator(p.sym("integrator", "rk4", _INTEGRATORS))
     steps, h, _ = _steps(p, f"particles '{ctx.decl.name}'", 1.0 / 240.0, 1.0,
-                         ctx.decl.name_span)
+                         ctx.decl.name_span, ctx.options.max_steps)
     spec = SimSpec(ctx.decl.name, kinds, forces, colliders, integrator, steps, h,
                    pins=_particle_pins(p, ents), span=ctx.decl.name_span)
     trails = [r for r in renders if r.kind == "trails"]
@@ -1576,6 +1578,9 @@ def build_particles(ctx: GenContext) -> Built:
     spec, renders, by, ents = read_particles(ctx)
     start_rng = copy.deepcopy(ctx.rng)
     sim = Simulation(spec, ctx.rng, ctx.options.max_particles)
+    if ctx.checking:                   # the limits are checked; the simulation is not run
+        return ctx.stand_in(_material(ctx, ctx.props, ents, f"{ctx.name}.particles",
+                                      (0.85, 0.88, 0.95)))
     res = sim.run(label=ctx.name)
     material = _material(ctx, ctx.props, ents, f"{ctx.name}.particles", (0.85, 0.88, 0.95))
     sizes, colours = appearance(spec.kinds, res, by)
@@ -1787,9 +1792,11 @@ def _cloth_common(ctx: GenContext, ents: list[Entry], name: str) -> dict[str, An
         else:
             stretch = p.num("stretch_limit", lo=0.0, lo_open=True)
     steps_sub = p.int("substeps", 1, lo=1, hi=1000)
-    frames, h, duration = _steps(p, name, 1.0 / 60.0, 2.0, ctx.decl.name_span)
-    if frames * steps_sub > MAX_STEPS:
-        raise LimitExceeded(f"{name}: {frames * steps_sub:,} sub-steps, more than {MAX_STEPS:,}",
+    frames, h, duration = _steps(p, name, 1.0 / 60.0, 2.0, ctx.decl.name_span,
+                                 ctx.options.max_steps)
+    if frames * steps_sub > ctx.options.max_steps:
+        raise LimitExceeded(f"{name}: {frames * steps_sub:,} sub-steps, more than "
+                            f"{ctx.options.max_steps:,}",
                             p.item("substeps").span if p.has("substeps") else ctx.decl.name_span)
     forces = _cloth_forces(p, ents)
     return dict(
@@ -1919,7 +1926,7 @@ def _cloth_uv(spec: C.ClothSpec, n: int) -> tuple[np.ndarray, np.ndarray]:
     return (rest[:, 0] - lo[0]) / span[0], (rest[:, 2] - lo[2]) / span[2]
 
 
-def _cloth_colours(p: Props, spec: C.ClothSpec, res: C.ClothResult
+def _cloth_colours(p: Props, spec: C.ClothSpec, n: int
                    ) -> tuple[tuple[float, float, float], np.ndarray | None]:
     """``color c`` (one colour) or an expression of ``u`` and ``v`` (one colour per vertex,
     e.g. the stripes of a flag): the material colour and the per-vertex colours or None."""
@@ -1927,7 +1934,6 @@ def _cloth_colours(p: Props, spec: C.ClothSpec, res: C.ClothResult
     default = (0.75, 0.12, 0.12)
     if it is None or not it.args:
         return default, None
-    n = res.positions.reshape(-1, 3).shape[0]
     u, v = _cloth_uv(spec, n)
     e = it.args[0].value
     got = p.value(e, env={"u": u, "v": v}, n=n)
@@ -1943,6 +1949,11 @@ def _cloth_colours(p: Props, spec: C.ClothSpec, res: C.ClothResult
 @generator("cloth")
 def build_cloth(ctx: GenContext) -> Built:
     spec, ents = read_cloth(ctx)
+    if ctx.checking:                   # the springs and pins are made and checked, not run
+        C.ClothModel(spec)
+        n = spec.nx * spec.ny if spec.mesh_vertices is None else len(spec.mesh_vertices)
+        colour = _cloth_colours(ctx.props, spec, n)[0]
+        return ctx.stand_in(_material(ctx, ctx.props, ents, f"{ctx.name}.cloth", colour))
     frames = max(1, math.ceil(spec.duration / spec.dt - 1e-9))
     with progress.Progress(f"simulate {ctx.name}", frames) as bar:
         done = [0]
@@ -1951,10 +1962,10 @@ def build_cloth(ctx: GenContext) -> Built:
             done[0] += 1
             bar.update(done[0])
         try:
-            res = C.simulate_cloth(spec, ctx.rng, on_step=tick, max_steps=MAX_STEPS)
+            res = C.simulate_cloth(spec, ctx.rng, on_step=tick, max_steps=ctx.options.max_steps)
         except ValueError as err:
             raise EvalError(f"cloth '{ctx.decl.name}': {err}", ctx.decl.name_span) from None
-    colour, vertex_colours = _cloth_colours(ctx.props, spec, res)
+    colour, vertex_colours = _cloth_colours(ctx.props, spec, len(res.positions.reshape(-1, 3)))
     material = _material(ctx, ctx.props, ents, f"{ctx.name}.cloth", colour)
     if material == f"{ctx.name}.cloth":
         ctx.ev.materials[material] = dataclasses.replace(

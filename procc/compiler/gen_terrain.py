@@ -622,6 +622,7 @@ def _erode(ctx: GenContext, p: Props, h: np.ndarray, size: np.ndarray) -> tuple[
         else:
             kind = ep.sym("kind", "thermal", ("thermal", "hydraulic"))
         iters = ep.int("iterations", 50, lo=0, hi=100_000)
+        iters = min(iters, 1) if ctx.checking else iters
         if kind == "thermal":
             talus = ep.num("talus", 35.0, lo=0.0, hi=89.0)
             rate = ep.num("rate", 0.25, lo=0.0, hi=0.5, lo_open=True)
@@ -720,7 +721,8 @@ def _triangle_grid(ctx: GenContext, p: Props) -> tuple[np.ndarray, int]:
         it = p.item("roughness")
         raise EvalError(f"roughness must be below 1, got {rough:g}",
                         it.args[0].value.span if it else ctx.decl.name_span)
-    return T.normalise(triangle_heights(levels, rough, ctx.rng)), levels
+    small = min(levels, 2) if ctx.checking else levels      # check mode: a tiny terrain
+    return T.normalise(triangle_heights(small, rough, ctx.rng)), levels
 
 
 @generator("terrain")
@@ -743,7 +745,7 @@ def build_terrain(ctx: GenContext) -> Built:
         res_it = p.item("resolution")
         _check_triangles(ctx, 2 * (n - 1) ** 2, res_it.span if res_it else ctx.decl.name_span,
                          f"terrain '{ctx.decl.name}'")
-        h = _height_grid(ctx, p, n)
+        h = _height_grid(ctx, p, min(n, 9) if ctx.checking else n)  # check mode: a tiny one
     h, erosion = _erode(ctx, p, h, size)
     verts, normals, faces = T.heightfield_mesh(h, size)
     slope_deg = np.degrees(np.arctan(T.slope(h, size)))
@@ -824,7 +826,8 @@ def build_planet(ctx: GenContext) -> Built:
     sub_it = p.item("subdivisions")
     _check_triangles(ctx, 20 * 4 ** subdiv, sub_it.span if sub_it else ctx.decl.name_span,
                      f"planet '{ctx.decl.name}'")
-    v, f = T.random_fault_planet(subdiv, faults, amp / radius, ctx.rng, max_vertices=1 << 24)
+    v, f = T.random_fault_planet(min(subdiv, 1) if ctx.checking else subdiv, faults, amp / radius,
+                                 ctx.rng, max_vertices=1 << 24)
     r = np.linalg.norm(v, axis=1)
     lo, hi = float(r.min()), float(r.max())
     t = (r - lo) / (hi - lo) if hi > lo else np.full(len(r), 0.5)
@@ -904,6 +907,7 @@ def build_cloud(ctx: GenContext) -> Built:
         raise LimitExceeded(f"cloud '{ctx.decl.name}' would have {cells:,} cells, more than "
                             f"{1 << 24:,}", p.item("resolution").span if p.item("resolution")
                             else ctx.decl.name_span, hint="lower its resolution")
+    shape = _cloud_shape(size, 4) if ctx.checking else shape      # check mode: a tiny one
     seed = _noise_seed(ctx.rng)
     axes = [(np.arange(k) + 0.5) / k for k in shape]
     px, py, pz = (a.reshape(-1) for a in np.meshgrid(*axes, indexing="ij"))
@@ -959,7 +963,8 @@ def build_rock(ctx: GenContext) -> Built:
     _check_triangles(ctx, 12 * 4 ** depth, d_it.span if d_it else ctx.decl.name_span,
                      f"rock '{ctx.decl.name}'")
     amp = p.num("amplitude", 0.12, lo=0.0, hi=0.9)
-    verts, faces = T.rock(size, rough, depth, ctx.rng, amplitude=amp, max_faces=1 << 24)
+    verts, faces = T.rock(size, rough, min(depth, 1) if ctx.checking else depth, ctx.rng,
+                          amplitude=amp, max_faces=1 << 24)
     faces = faces.astype(np.int32)
     normals = vertex_normals(verts, faces) if p.boolean("smooth", True) else None
     default = ir.Material(f"{ctx.name}.stone", color=(0.47, 0.44, 0.40), diffuse=0.8,

@@ -15,10 +15,85 @@ from procc.errors import CheckError, EvalError, SourceSpan
 
 
 def derive_rng(seed: int, *names: str) -> np.random.Generator:
-    """A generator from the file seed and object names: adding an unrelated object never
-    changes another object's random stream."""
+    """A generator from the file seed and structural names (never a file's path, line or
+    column): adding an unrelated object never changes another object's random stream."""
     h = hashlib.sha256(("\x1f".join([str(seed), *names])).encode()).digest()
     return np.random.default_rng(int.from_bytes(h[:16], "little"))
+
+
+class LazyRng:
+    """A ``derive_rng`` stream made on its first draw: most statements never draw, and making
+    a generator costs far more than naming one."""
+
+    __slots__ = ("_key", "_rng")
+
+    def __init__(self, seed: int, *names: str) -> None:
+        self._key = (seed, names)
+        self._rng: np.random.Generator | None = None
+
+    def __getattr__(self, attr: str) -> Any:
+        if self._rng is None:
+            self._rng = derive_rng(self._key[0], *self._key[1])
+        return getattr(self._rng, attr)
+
+
+def lazy_rng(seed: int, *names: str) -> np.random.Generator:
+    """``derive_rng(seed, *names)``, made only when something draws from it."""
+    return LazyRng(seed, *names)  # type: ignore[return-value]
+
+
+def decl_rng(seed: int, qualified: str, member: int | None = None) -> np.random.Generator:
+    """The stream of a declaration, named by its qualified name (``tree``, ``plants.bush``);
+    ``member`` is its ``seed N`` property, which picks another member of the family."""
+    return derive_rng(seed, qualified) if member is None else \
+        derive_rng(seed, qualified, str(member))
+
+
+def shape_target(shape: ast.Shape) -> str:
+    """What a shape places, for naming its statement: ``sphere``, ``plants.tree``, ``union``."""
+    if isinstance(shape, ast.CsgShape):
+        return shape.op
+    if isinstance(shape, ast.ShapeRef):
+        return shape.name.dotted
+    return shape.call.name.dotted
+
+
+def block_names(stmts: tuple[Any, ...]) -> dict[int, str]:
+    """Structural names for the statements of one block (a module's top level, or a CSG
+    shape's children), keyed by ``id`` of the ``ShapeItem`` or repeat node.
+
+    A statement is named by its kind and what it places, inside the chain of its enclosing
+    repeats (``repeat i/place sphere``), and numbered among the statements of the block with
+    the same name, in source order (``repeat i/place sphere#1`` is the second).  Comments,
+    blank lines, other declarations, a statement placing something else, a statement's own
+    position, modifiers and arguments never change a name.
+    """
+    names: dict[int, str] = {}
+    seen: dict[str, int] = {}
+
+    def claim(node: Any, name: str) -> None:
+        n = seen.get(name, 0)
+        seen[name] = n + 1
+        names[id(node)] = f"{name}#{n}"
+
+    def walk(items: tuple[Any, ...], prefix: str) -> None:
+        for s in items:
+            if isinstance(s, (ast.Repeat, ast.ShapeRepeat)):
+                name = f"{prefix}repeat {','.join(v.name for v in s.vars)}"
+                claim(s, name)
+                walk(s.body if isinstance(s, ast.Repeat) else s.children, name + "/")
+            elif isinstance(s, (ast.Place, ast.ShapeItem)):
+                item = s.item if isinstance(s, ast.Place) else s
+                claim(item, f"{prefix}place {shape_target(item.shape)}")
+
+    walk(stmts, "")
+    return names
+
+
+def iteration_name(bound: dict[str, Value]) -> str:
+    """One repeat iteration named by its loop values (``i=2,j=0``), not by its count, so a
+    longer range keeps the values of the iterations it already had."""
+    return ",".join(f"{k}={int(v)}" for k, v in bound.items())
 
 
 @dataclass(frozen=True, slots=True, eq=False)
@@ -208,7 +283,7 @@ class ModuleScope(Resolver):
             self._busy.add(name)
             try:
                 fn = ExprCompiler(self).compile(p.value)
-                v = fn(Ctx(rng=derive_rng(self.seed, self.path, "param", name)))
+                v = fn(Ctx(rng=derive_rng(self.seed, "param", self.qualify(name))))
             finally:
                 self._busy.discard(name)
         self._values[name] = v

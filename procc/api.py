@@ -30,8 +30,11 @@ MESH_FORMATS = ("stl", "obj", "3mf", "glb", "gltf", "ply")
 FORMATS = ("pov", "png", "scad", "svg") + MESH_FORMATS
 
 
-def load(path: str, *, text: str | None = None, search: list[str] | None = None) -> Program:
-    """Parse a .proc file and everything it imports.  Raises ProcError on bad input."""
+def load(path: str, *, text: str | None = None, search: list[str] | None = None,
+         options: Options | None = None) -> Program:
+    """Parse a .proc file (or ``text`` under the name ``path``) and everything it imports.
+    Raises ProcError on bad input."""
+    opts = options or Options()
     if text is None:
         try:
             text = read_source(path)
@@ -41,11 +44,29 @@ def load(path: str, *, text: str | None = None, search: list[str] | None = None)
             raise ProcError(f"{path} is a folder, not a .proc file") from None
         except OSError as err:
             raise ProcError(f"cannot read {path}: {err.strerror or err}") from None
-    return load_program(path, text, search)
+    return load_program(path, text, opts.search if search is None else search,
+                        max_depth=opts.max_imports)
 
 
-def _program(source: str | Program, options: Options) -> Program:
-    return source if isinstance(source, Program) else load(source, search=options.search)
+TEXT_PATH = "<string>"     # the name a scene given as text goes by in messages
+
+
+def _is_text(source: str) -> bool:
+    """Whether ``source`` is the text of a scene rather than the path of a .proc file: it has
+    a line break, or it names no file and does not end in ``.proc``."""
+    if "\n" in source:
+        return True
+    return not source.endswith(".proc") and not os.path.exists(source)
+
+
+def _program(source: str | os.PathLike[str] | Program, options: Options) -> Program:
+    """The program of a Program, a path, or the text of a scene (see :func:`_is_text`)."""
+    if isinstance(source, Program):
+        return source
+    source = os.fspath(source)
+    if _is_text(source):
+        return load(TEXT_PATH, text=source, options=options)
+    return load(source, options=options)
 
 
 def _options(options: Options | None, kw: dict[str, Any]) -> Options:
@@ -159,7 +180,12 @@ def check(source: str | Program, options: Options | None = None, **kw: Any) -> P
 
 
 def build(source: str | Program, options: Options | None = None, **kw: Any) -> ir.Scene:
-    """Check names and evaluate a scene into the IR (geometry, materials, camera …)."""
+    """Check names and evaluate a scene into the IR (geometry, materials, camera …).
+
+    ``source`` is a path, a Program, or the text of a scene (a string with a line break, or
+    one that names no file and does not end in ``.proc``); text goes by ``<string>`` in
+    messages and imports from the current folder.  ``options`` (or keywords such as
+    ``seed=3``, ``max_modules=...``) are the Options."""
     opts = _options(options, kw)
     with collect_warnings() as found:
         scene = evaluate(_named(source, opts), opts)

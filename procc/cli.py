@@ -15,49 +15,92 @@ import numpy as np
 from procc import api, progress
 from procc.compiler.evaluate import Options
 from procc.errors import ProcError, SourceSpan, format_error
+from procc.limits import LIMITS
 
 COMMANDS = ("check", "dump", "stats", "eval")
 STAGES = ("tokens", "tree", "ast", "ir", "word", "segments", "state")
 
+USAGE = """procc FILE -o OUT [-o OUT ...] [options]     compile (and render) a scene
+       procc check FILE [options]                   every check compile runs, all errors at once
+       procc dump FILE --stage STAGE [options]      show a stage (tokens, tree, ast, ir, ...)
+       procc stats FILE [--json] [options]          what the scene's generators made
+       procc eval EXPR [--seed N]                   evaluate one expression
+       procc --version"""
 
-def _common(p: argparse.ArgumentParser) -> None:
+
+class _Version(argparse.Action):
+    """``--version``: procc's version and those of Python, the libraries and the renderers
+    (the renderers are asked only when this flag is given)."""
+
+    def __init__(self, option_strings: Sequence[str], dest: str = argparse.SUPPRESS,
+                 default: Any = argparse.SUPPRESS, help: str | None = None) -> None:
+        super().__init__(option_strings, dest, nargs=0, default=default, help=help)
+
+    def __call__(self, parser: argparse.ArgumentParser, *_: Any) -> None:
+        from procc.about import version_report
+        print(version_report())
+        parser.exit()
+
+
+def _count(text: str) -> int:
+    """A limit's value: a whole number >= 1 (``1e6`` and ``1_000_000`` are accepted)."""
+    try:
+        v = float(text.replace("_", ""))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+    if not (v >= 1 and v == int(v)):
+        raise argparse.ArgumentTypeError(f"expected a whole number >= 1, got {text!r}")
+    return int(v)
+
+
+def _scene_options(p: argparse.ArgumentParser) -> None:
+    """What every command reading a scene takes: params, seed, search path, limits."""
     p.add_argument("-D", dest="defines", action="append", default=[], metavar="NAME=VALUE",
                    help="override a param (repeatable)")
     p.add_argument("--seed", type=int, default=0, help="the seed every random choice flows from")
     p.add_argument("-L", dest="search", action="append", default=[], metavar="DIR",
                    help="add a folder to the import search path")
-    p.add_argument("--size", metavar="WxH", help="image size of rendered stills, e.g. 320x240")
-    p.add_argument("--quality", type=int, help="POV-Ray quality 0..11")
-    p.add_argument("--max-modules", type=int, default=20_000_000,
-                   help="L-system growth budget (modules per word)")
-    p.add_argument("--max-repeat", type=int, default=1_000_000,
-                   help="limit on repeat iterations")
-    p.add_argument("--max-particles", type=int, default=5_000_000, help="particle limit")
-    p.add_argument("-q", "--quiet", action="store_true", help="no progress bars")
+    p.add_argument("-Werror", "--werror", dest="werror", action="store_true",
+                   help="treat warnings as errors")
+    lim = p.add_argument_group("limits", "each protects a run against runaway input; raise one "
+                                         "when a scene really needs more")
+    for limit in LIMITS:
+        lim.add_argument(limit.flag, dest=limit.field, type=_count, default=limit.default,
+                         metavar="N", help=f"{limit.counts} (default {limit.default:,})")
+    _run_options(p)
+
+
+def _run_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument("-q", "--quiet", action="store_true", help="no progress output")
     p.add_argument("--debug", action="store_true", help="show Python tracebacks")
 
 
 def build_parser(command: str | None) -> argparse.ArgumentParser:
     if command is None:
         p = argparse.ArgumentParser(
-            prog="procc", description="Compile a .proc procedural scene to POV-Ray, OpenSCAD, "
-            "meshes or a rendered still.",
-            epilog="other commands: procc check FILE | procc dump FILE --stage S | "
-                   "procc stats FILE [--json] | procc eval EXPR")
+            prog="procc", usage=USAGE,
+            description="Compile a .proc procedural scene to POV-Ray, OpenSCAD, meshes or a "
+                        "rendered still.  'procc COMMAND --help' shows a command's options.")
+        p.add_argument("--version", action=_Version,
+                       help="show the versions of procc, its libraries and renderers")
         p.add_argument("file", help="the .proc scene")
         p.add_argument("-o", dest="outputs", action="append", required=True, metavar="OUT",
-                       help="output file: .pov .png .scad .svg .stl .obj .3mf .glb .gltf .ply "
-                            "(repeatable)")
-        p.add_argument("--renderer", choices=("povray", "openscad"), default="povray",
-                       help="renderer for .png outputs")
-        p.add_argument("--scad-mode", choices=("auto", "csg", "mesh"), default="auto",
-                       help="OpenSCAD output: readable CSG, one polyhedron, or chosen by size")
-        _common(p)
+                       help="output file: " + " ".join("." + f for f in api.FORMATS)
+                            + " (repeatable)")
+        out = p.add_argument_group("rendering")
+        out.add_argument("--renderer", choices=("povray", "openscad"), default="povray",
+                         help="renderer for .png outputs")
+        out.add_argument("--size", metavar="WxH", help="image size of rendered stills, e.g. 320x240")
+        out.add_argument("--quality", type=int, help="POV-Ray quality 0..11")
+        out.add_argument("--scad-mode", choices=("auto", "csg", "mesh"), default="auto",
+                         help="OpenSCAD output: readable CSG, one polyhedron, or chosen by size")
+        _scene_options(p)
         return p
     p = argparse.ArgumentParser(prog=f"procc {command}")
     if command == "eval":
         p.add_argument("expr", help="an expression, e.g. 'perlin(3.14, 42, 7)'")
-        _common(p)
+        p.add_argument("--seed", type=int, default=0, help="the seed of random draws (1 +- 0.5)")
+        _run_options(p)
         return p
     p.add_argument("file")
     if command == "dump":
@@ -66,7 +109,7 @@ def build_parser(command: str | None) -> argparse.ArgumentParser:
         p.add_argument("--step", type=int, help="derivation step (word)")
     if command == "stats":
         p.add_argument("--json", action="store_true", help="one JSON object")
-    _common(p)
+    _scene_options(p)
     return p
 
 
@@ -92,29 +135,31 @@ def _is_name(text: str) -> bool:
     return text.isidentifier() and text.isascii()
 
 
-def _size(text: str | None) -> tuple[int, int] | None:
+def _size(text: str | None, largest: int) -> tuple[int, int] | None:
     if text is None:
         return None
     try:
         w, h = (int(v) for v in text.lower().split("x"))
     except ValueError:
         raise ProcError(f"--size takes WxH like 320x240, got {text!r}") from None
-    if not (1 <= w <= 16384 and 1 <= h <= 16384):
-        raise ProcError(f"--size {text}: width and height must be 1..16384")
+    if not (1 <= w <= largest and 1 <= h <= largest):
+        raise ProcError(f"--size {text}: width and height must be 1..{largest}",
+                        hint="raise the limit with --max-image N" if max(w, h) > largest else None)
     return w, h
 
 
 def options_from(args: argparse.Namespace, sources: dict[str, str] | None = None) -> Options:
-    if args.quality is not None and not 0 <= args.quality <= 11:
+    quality = getattr(args, "quality", None)
+    if quality is not None and not 0 <= quality <= 11:
         raise ProcError("--quality must be 0..11")
-    for flag in ("max_modules", "max_repeat", "max_particles"):
-        if getattr(args, flag) < 1:
-            raise ProcError(f"--{flag.replace('_', '-')} must be ≥ 1")
+    limits = {lim.field: getattr(args, lim.field) for lim in LIMITS}
+    for lim in LIMITS:
+        if lim.ceiling is not None and limits[lim.field] > lim.ceiling:
+            raise ProcError(f"{lim.flag} can be at most {lim.ceiling:,}, got "
+                            f"{limits[lim.field]:,}")
     return Options(seed=args.seed, defines=_parse_defines(args.defines, sources),
-                   search=args.search,
-                   max_modules=args.max_modules, max_repeat=args.max_repeat,
-                   max_particles=args.max_particles, size=_size(args.size),
-                   quality=args.quality, progress=not args.quiet)
+                   search=args.search, size=_size(getattr(args, "size", None), limits["max_image"]),
+                   quality=quality, progress=not args.quiet, **limits)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -152,8 +197,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 def _expression_first(argv: list[str]) -> list[str]:
     """Let `procc eval -2^2` mean the expression: an argument starting with '-' that is not an
     option (a digit, a bracket, a point after the dash) is passed after '--'."""
-    takes_value = {"-D", "-L", "--seed", "--size", "--quality", "--max-modules", "--max-repeat",
-                   "--max-particles"}
+    takes_value = {"--seed"}
     skip = False
     for i, a in enumerate(argv):
         if skip:
@@ -163,7 +207,7 @@ def _expression_first(argv: list[str]) -> list[str]:
             return argv
         if a in takes_value:
             skip = True
-        elif len(a) > 1 and a[0] == "-" and a[1] != "-" and a[1] not in "DLqh":
+        elif len(a) > 1 and a[0] == "-" and a[1] != "-" and a[1] not in "qh":
             return argv[:i] + argv[i + 1:] + ["--", a]
     return argv
 
@@ -189,29 +233,41 @@ def run(command: str | None, args: argparse.Namespace, sources: dict[str, str]) 
         return cmd_eval(args, sources)
     opts = options_from(args, sources)
     if command is None:
-        return cmd_compile(args, opts)
+        return cmd_compile(args, opts, sources)
     if command == "check":
         diags = api.diagnose(args.file, opts)
         for d in api.capped(diags):
             print(format_error(d, sources or _sources_of(d)), file=sys.stderr)
-        failing = [d for d in diags if d.kind == "error" or getattr(args, "werror", False)]
-        if failing:
+        if any(d.kind == "error" or args.werror for d in diags):
             return 1
         if not args.quiet:
             print(f"{args.file}: ok")
         return 0
     if command == "dump":
         return cmd_dump(args, opts)
-    return cmd_stats(args, opts)
+    return cmd_stats(args, opts, sources)
 
 
-def cmd_compile(args: argparse.Namespace, opts: Options) -> int:
+def _build(args: argparse.Namespace, opts: Options, sources: dict[str, str]) -> Any:
+    """The scene; its warnings printed (``-Werror``: an error, exit 1, nothing written)."""
+    with progress.stage(f"build {args.file}"):
+        scene = api.build(args.file, opts)
+    shown = api.capped(list(scene.warnings))
+    for w in shown:
+        print(format_error(w, sources or _sources_of(w)), file=sys.stderr)
+    if scene.warnings and args.werror:
+        n = len(scene.warnings)
+        raise ProcError(f"{n} warning{'s' if n > 1 else ''} treated as errors (-Werror)")
+    return scene
+
+
+def cmd_compile(args: argparse.Namespace, opts: Options, sources: dict[str, str]) -> int:
     for out in args.outputs:
         ext = os.path.splitext(out)[1].lower().lstrip(".")
         if ext not in api.FORMATS:
             raise ProcError(f"cannot tell the output format of {out!r}",
                             hint=f"use one of: {', '.join('.' + f for f in api.FORMATS)}")
-    scene = api.build(args.file, opts)
+    scene = _build(args, opts, sources)
     povs = [o for o in args.outputs if o.lower().endswith(".pov")]
     # Files first, stills last: a still renders from the .pov this run wrote, never a stale one.
     ordered = sorted(args.outputs, key=lambda o: o.lower().endswith(".png"))
@@ -221,7 +277,8 @@ def cmd_compile(args: argparse.Namespace, opts: Options) -> int:
             api.render(scene, out, renderer=args.renderer, size=opts.size, quality=opts.quality,
                        pov_path=pov, quiet=args.quiet, scad_mode=args.scad_mode)
         else:
-            api.write(scene, out, scad_mode=args.scad_mode)
+            with progress.stage(f"write {out}"):
+                api.write(scene, out, scad_mode=args.scad_mode)
         if not args.quiet:
             print(f"wrote {out}", file=sys.stderr)
     return 0
@@ -261,9 +318,9 @@ def format_value(v: Any) -> str:
     return str(v)
 
 
-def cmd_stats(args: argparse.Namespace, opts: Options) -> int:
+def cmd_stats(args: argparse.Namespace, opts: Options, sources: dict[str, str]) -> int:
     from procc.stats import scene_stats
-    scene = api.build(args.file, opts)
+    scene = _build(args, opts, sources)
     report = scene_stats(scene)
     if args.json:
         print(json.dumps(report, indent=None, sort_keys=True))
@@ -274,9 +331,9 @@ def cmd_stats(args: argparse.Namespace, opts: Options) -> int:
         print(f"{head}: {rest}")
     for sol in report["solids"]:
         if sol.get("meshed"):
-            print(f"{sol['name']} (solid): triangles {sol['triangles']}, volume "
-                  f"{_short(sol['volume'])}, surface_area {_short(sol['surface_area'])}, "
-                  f"bbox {_short(sol['bbox'])}")
+            rest = ", ".join(f"{k} {_short(v)}" for k, v in sol.items()
+                             if k not in ("name", "meshed"))
+            print(f"{sol['name']} (solid): {rest}")
     if not report["objects"] and not report["solids"]:
         print("nothing placed in this scene")
     return 0

@@ -37,7 +37,7 @@ LIMITS: tuple[Limit, ...] = (
     Limit("particles", 5_000_000, "particles of one system (also cloth vertices and plants)"),
     Limit("steps", 10_000_000, "time steps of one simulation (duration / dt, sub-steps included)"),
     Limit("work", 20_000_000_000, "escape-time work of one image: pixels × iterations"),
-    Limit("cells", 1 << 25, "cells of one terrain heightfield, cloud or media grid"),
+    Limit("cells", 1 << 24, "cells of one cloud's density grid"),
     Limit("triangles", 20_000_000, "triangles of one meshed solid (CSG, OpenSCAD and mesh output)"),
     Limit("image", 16384, "width or height of a rendered still, in pixels"),
     Limit("nesting", 256, "bracket and block nesting in one file", ceiling=2000),

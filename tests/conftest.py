@@ -14,6 +14,9 @@ import pytest
 ROOT = Path(__file__).resolve().parent.parent
 PYTHON = sys.executable
 
+# Progress lines carry timings; tests that check progress set PROCC_PROGRESS themselves.
+os.environ["PROCC_PROGRESS"] = "off"
+
 #: Skip a test when POV-Ray is not installed.
 needs_povray = pytest.mark.skipif(shutil.which("povray") is None, reason="povray not installed")
 

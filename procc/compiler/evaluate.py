@@ -170,7 +170,8 @@ class Evaluator:
         stats = tuple(b.stats for b in self.built.values() if b.stats)
         return ir.Scene(objects=tuple(objects), declarations=dict(self.declarations),
                         materials=dict(self.materials), assets=dict(self.assets),
-                        source=self.program.main, stats=stats, **settings)
+                        source=self.program.main, stats=stats,
+                        max_triangles=self.options.max_triangles, **settings)
 
     def guard(self, fn: Callable[..., Any], *args: Any) -> Any:
         """``fn(*args)``; in check mode a ProcError is collected (and None returned)."""
@@ -222,10 +223,11 @@ class Evaluator:
             m = gp.first("material", symbolic=True)
             out["ground"] = self.material_name(m[0], m[1].span) if m else self.default_ground()
         size = self.options.size or p.dims("size", (640, 480))
-        for v in size:
-            if v > 16384:
-                raise LimitExceeded(f"image size {size[0]} x {size[1]} is larger than 16384",
-                                    p.item("size").span if p.item("size") else None)
+        if max(size) > self.options.max_image:
+            raise LimitExceeded(f"image size {size[0]} x {size[1]} is larger than "
+                                f"{self.options.max_image}",
+                                p.item("size").span if p.item("size") else None,
+                                hint="lower the size, or raise the limit with --max-image N")
         out["size"] = size
         out["antialias"] = p.num("antialias", 0.3, lo=0.0, hi=3.0)
         out["quality"] = self.options.quality or p.int("quality", 9, lo=0, hi=11)

@@ -903,10 +903,11 @@ def build_cloud(ctx: GenContext) -> Built:
     n = p.int("resolution", 64, lo=4, hi=512)
     shape = _cloud_shape(size, n)
     cells = shape[0] * shape[1] * shape[2]
-    if cells > 1 << 24:
+    if cells > ctx.options.max_cells:
         raise LimitExceeded(f"cloud '{ctx.decl.name}' would have {cells:,} cells, more than "
-                            f"{1 << 24:,}", p.item("resolution").span if p.item("resolution")
-                            else ctx.decl.name_span, hint="lower its resolution")
+                            f"{ctx.options.max_cells:,}", p.item("resolution").span
+                            if p.item("resolution") else ctx.decl.name_span,
+                            hint="lower its resolution, or raise the limit with --max-cells N")
     shape = _cloud_shape(size, 4) if ctx.checking else shape      # check mode: a tiny one
     seed = _noise_seed(ctx.rng)
     axes = [(np.arange(k) + 0.5) / k for k in shape]

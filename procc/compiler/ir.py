@@ -247,6 +247,7 @@ class Scene:
     source: str = ""                     # path of the main .proc file (for headers)
     stats: tuple[dict, ...] = ()         # per-generator statistics for `procc stats`
     warnings: tuple[Any, ...] = ()       # ProcWarnings found while building (results that may be wrong)
+    max_triangles: int = 20_000_000      # the triangle limit of meshed output (--max-triangles)
 
 
 # ---------------------------------------------------------------------------------------------

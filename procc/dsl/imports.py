@@ -46,6 +46,8 @@ def _candidates(spec: str, importer: str, search: list[str]) -> list[str]:
     dirs: list[str] = []
     if not importer.startswith(STDLIB_PREFIX) and not importer.startswith("<"):
         dirs.append(str(Path(importer).resolve().parent))
+    elif importer == "<string>":          # a scene given as text imports from the current folder
+        dirs.append(os.getcwd())
     dirs += search
     dirs += [d for d in os.environ.get("PROCC_PATH", "").split(os.pathsep) if d]
     return [os.path.join(d, n) for d in dirs for n in names]
@@ -83,12 +85,14 @@ def read_source(path: str) -> str:
                               ) from None
 
 
-def load_program(path: str, text: str, search: list[str] | None = None) -> Program:
-    """Parse ``text`` (the file at ``path``) and every module it imports, recursively."""
+def load_program(path: str, text: str, search: list[str] | None = None,
+                 max_depth: int = MAX_DEPTH) -> Program:
+    """Parse ``text`` (the file at ``path``) and every module it imports, recursively; chains
+    of imports deeper than ``max_depth`` are refused."""
     search = [str(Path(d).resolve()) for d in (search or [])]
     prog = Program(main=path)
     prog.sources[path] = text
-    _load(prog, path, text, search, chain=[])
+    _load(prog, path, text, search, [], max_depth)
     return prog
 
 
@@ -104,7 +108,8 @@ def _shown(path: str) -> str:
     return path if rel.startswith("..") else rel
 
 
-def _load(prog: Program, path: str, text: str, search: list[str], chain: list[str]) -> None:
+def _load(prog: Program, path: str, text: str, search: list[str], chain: list[str],
+          max_depth: int) -> None:
     mod = parse_module(text, path)
     prog.modules[path] = mod
     prog.sources[path] = text
@@ -119,12 +124,12 @@ def _load(prog: Program, path: str, text: str, search: list[str], chain: list[st
         known = {_canon(p): p for p in prog.modules}
         target = known.get(_canon(target), target)
         prog.links[(path, id(stmt))] = target
-        if len(here) > MAX_DEPTH:
-            raise ProcImportError(f"imports nested more than {MAX_DEPTH} deep: "
+        if len(here) > max_depth:
+            raise ProcImportError(f"imports nested more than {max_depth} deep: "
                                   f"{' -> '.join(_shown(p) for p in [*here, target])}",
-                                  stmt.span)
+                                  stmt.span, hint="raise the limit with --max-imports N")
         if target not in prog.modules:
-            _load(prog, target, read_source(target), search, here)
+            _load(prog, target, read_source(target), search, here, max_depth)
 
 
 def _imports(stmts: tuple[ast.Stmt, ...]) -> list[ast.Import]:

@@ -196,7 +196,6 @@ def evaluator(source: str | Program, options: Options | None = None, **kw: Any) 
     """An evaluator that has built the scene, for tools that need the per-object extras."""
     opts = _options(options, kw)
     prog = _named(source, opts)
-    from procc.compiler import generators  # noqa: F401  (registers builders)
     ev = Evaluator(prog, opts)
     ev.scene = ev.run()  # type: ignore[attr-defined]
     return ev

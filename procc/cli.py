@@ -286,7 +286,6 @@ def cmd_compile(args: argparse.Namespace, opts: Options, sources: dict[str, str]
 
 def cmd_eval(args: argparse.Namespace, sources: dict[str, str] | None = None) -> int:
     from procc.compiler.expr import Resolver, evaluate_const
-    from procc.compiler import generators  # noqa: F401  (registers noise functions)
     from procc.dsl.transform import parse_expression
     if sources is not None:
         sources["<eval>"] = args.expr

@@ -11,7 +11,6 @@ import numpy as np
 import pytest
 
 import procc
-import procc.compiler.generators  # noqa: F401  (registers the builders before `check`)
 from procc.compiler import ir
 from procc.compiler.gen_lightning import displaced_polylines
 from procc.errors import EvalError, LimitExceeded, ProcErrors

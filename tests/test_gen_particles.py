@@ -15,7 +15,6 @@ import numpy as np
 import pytest
 
 import procc
-import procc.compiler.generators  # noqa: F401  (registers sphere_dir() before `check`)
 from conftest import run_procc
 from procc.compiler import ir
 from procc.errors import EvalError, LimitExceeded, ProcError, ProcErrors

@@ -14,7 +14,6 @@ import pytest
 from PIL import Image
 
 import procc
-import procc.compiler.generators  # noqa: F401  (registers the noise functions before `check`)
 from conftest import run_procc
 from procc.compiler import ir
 from procc.compiler.evaluate import Options, evaluate

@@ -16,6 +16,7 @@ from typing import Any, Callable, Iterator
 import numpy as np
 
 from procc.compiler import ir
+from procc.compiler.generators import LazyTable
 from procc.compiler.expr import CallValue, Symbol, Value, describe, did_you_mean
 from procc.compiler.props import Props, as_float, as_vec
 from procc.compiler.scope import (ChainResolver, DeclInstance, DeclRef, ModuleScope,
@@ -63,7 +64,7 @@ class Built:
 
 
 Builder = Callable[["GenContext"], Built]
-GENERATORS: dict[str, Builder] = {}
+GENERATORS: dict[str, Builder] = LazyTable("kinds")     # filled by the gen_* modules
 
 
 def generator(kind: str) -> Callable[[Builder], Builder]:
@@ -473,7 +474,7 @@ class Evaluator:
         return mat.name
 
 
-SHAPE_FUNCS: dict[str, Callable[[Evaluator, ast.Call, Any], ir.Placed]] = {}
+SHAPE_FUNCS: dict[str, Callable[[Evaluator, ast.Call, Any], ir.Placed]] = LazyTable("shapes")
 
 # The parameters of each primitive, in positional order.
 PRIMITIVE_PARAMS: dict[str, tuple[str, ...]] = {
@@ -635,8 +636,6 @@ def build_material(ref: DeclRef, name: str, seed: int) -> ir.Material:
 
 def evaluate(program: Program, options: Options) -> ir.Scene:
     """Build the scene of a loaded program."""
-    # Builders register themselves on import.
-    from procc.compiler import generators  # noqa: F401
     try:
         return Evaluator(program, options).run()
     except RecursionError:

@@ -14,6 +14,7 @@ from typing import Any, Callable, Mapping
 
 import numpy as np
 
+from procc.compiler.generators import LazySet, LazyTable
 from procc.dsl import ast
 from procc.errors import EvalError, SourceSpan
 
@@ -533,14 +534,15 @@ class ExprCompiler:
 # Functions implemented elsewhere (noise, terrain generators) register a compile hook here:
 # hook(compiler, call_node, compiled_args, compiled_kwargs) -> Compiled.
 EXTERNAL_FUNCS: dict[str, Callable[[ExprCompiler, ast.Call, list[Compiled],
-                                    list[tuple[str, Compiled]]], Compiled]] = {}
+                                    list[tuple[str, Compiled]]], Compiled]] = \
+    LazyTable("functions")
 
 # Names that stand for themselves when not otherwise defined (shape and distribution calls,
 # option words); the evaluator interprets them by context.
-SYMBOL_FUNCS: set[str] = {
+SYMBOL_FUNCS: set[str] = LazySet({
     "sphere", "box", "cylinder", "cone", "torus", "plane", "mesh", "disc", "point", "heightfield",
     "spheres", "trails", "blobs", "self", "surface_of",
-}
+})
 
 
 def evaluate_const(e: ast.Expr, resolver: Resolver, rng: np.random.Generator | None = None,

@@ -1,4 +1,10 @@
-"""`procc dump`: show one pipeline stage (tokens, tree, ast, ir, word, segments, state)."""
+"""`procc dump`: show one pipeline stage (tokens, tree, ast, ir, word, segments, state).
+
+Every number is printed in its shortest round-trip form (``float(text)`` gives back the same
+float64), so a dump can be read back exactly.  A generator's dump function returns text, or a
+table ``(column names, rows)`` that is printed under a ``# name name …`` header line (which
+``numpy.loadtxt`` skips as a comment).
+"""
 
 from __future__ import annotations
 
@@ -46,7 +52,26 @@ def dump(path: str, stage: str, opts: Options, obj: str | None = None,
     fn = extra.get(f"dump_{stage}")
     if fn is None:
         raise ProcError(f"'{obj}' has no {stage} to dump")
-    return fn(step)
+    got = fn(step)
+    return table_text(*got) if isinstance(got, tuple) else got
+
+
+def number(x: Any) -> str:
+    """The shortest text that reads back as the same float64 (``repr`` of a Python float)."""
+    return repr(float(x))
+
+
+def vector(v: Any) -> str:
+    return "[" + ", ".join(number(x) for x in np.asarray(v, dtype=float).ravel()) + "]"
+
+
+def table_text(columns: tuple[str, ...], rows: Any) -> str:
+    """A header line ``# c1 c2 …`` and one line of round-trip numbers per row of ``rows``
+    (shape ``(n, len(columns))``)."""
+    arr = np.asarray(rows, dtype=float).reshape(-1, len(columns))
+    out = ["# " + " ".join(columns) + "\n"]
+    out += [" ".join(map(repr, row)) + "\n" for row in arr.tolist()]
+    return "".join(out)
 
 
 def _pretty(node: Any, indent: int = 0) -> str:
@@ -80,10 +105,11 @@ def _complex(v: Any) -> bool:
 
 def ir_text(scene: ir.Scene) -> str:
     """A readable outline of the IR scene graph."""
+    cam = scene.camera
     out = [f"scene size {scene.size[0]}x{scene.size[1]} quality {scene.quality}",
-           f"camera {scene.camera.location} -> {scene.camera.look_at} angle {scene.camera.angle}"]
-    out += [f"light {li.location} color {li.color}" for li in scene.lights]
-    out += [f"material {m.name} color {m.color}" for m in scene.materials.values()]
+           f"camera {vector(cam.location)} -> {vector(cam.look_at)} angle {number(cam.angle)}"]
+    out += [f"light {vector(li.location)} color {vector(li.color)}" for li in scene.lights]
+    out += [f"material {m.name} color {vector(m.color)}" for m in scene.materials.values()]
     for name, p in scene.declarations.items():
         out.append(f"declare {name}:")
         out.append(_placed(p, 1))
@@ -92,13 +118,30 @@ def ir_text(scene: ir.Scene) -> str:
     return "\n".join(out) + "\n"
 
 
+def _fields_text(node: Any) -> str:
+    """``Name(field=value, …)`` with every number in round-trip form."""
+    def text(v: Any) -> str:
+        if isinstance(v, (bool, str, np.bool_)) or v is None:
+            return repr(v) if not isinstance(v, np.bool_) else repr(bool(v))
+        if isinstance(v, (int, np.integer)):
+            return str(int(v))
+        if isinstance(v, (float, np.floating)):
+            return number(v)
+        if isinstance(v, (tuple, list, np.ndarray)):
+            return "(" + ", ".join(text(x) for x in v) + ("," if len(v) == 1 else "") + ")"
+        return repr(v)
+    fields = ", ".join(f"{f.name}={text(getattr(node, f.name))}"
+                       for f in dataclasses.fields(node) if f.repr)
+    return f"{type(node).__name__}({fields})"
+
+
 def _placed(p: ir.Placed, depth: int) -> str:
     pad = "  " * depth
     sh = p.shape
     desc = type(sh).__name__
     if isinstance(sh, (ir.Sphere, ir.Box, ir.Cylinder, ir.Cone, ir.Torus, ir.Plane, ir.Ref,
                        ir.JuliaFractal)):
-        desc = repr(sh)
+        desc = _fields_text(sh)
     elif isinstance(sh, ir.Mesh):
         desc = f"Mesh({len(sh.vertices)} vertices, {len(sh.faces)} triangles)"
     elif isinstance(sh, (ir.SphereBatch, ir.ConeBatch)):
@@ -106,8 +149,8 @@ def _placed(p: ir.Placed, depth: int) -> str:
         desc = f"{type(sh).__name__}({n})"
     elif isinstance(sh, ir.InstanceBatch):
         desc = f"InstanceBatch({sh.ref} x {len(sh.transforms)})"
-    t = "" if ir.is_identity(p.transform) else " transform " + np.array2string(
-        p.transform[:3], precision=4, separator=",").replace("\n", "")
+    t = "" if ir.is_identity(p.transform) else " transform [" + ", ".join(
+        vector(row) for row in np.asarray(p.transform)[:3]) + "]"
     m = f" material {p.material}" if p.material else ""
     lines = [f"{pad}{desc}{m}{t}"]
     if isinstance(sh, (ir.Csg, ir.Group)):

@@ -148,7 +148,7 @@ def test_dump_stages(proc_file: ProcFile, capsys: Cap) -> None:
     assert "Num @1:14 value=1.5" in text
     status, text, _ = main(capsys, "dump", str(src), "--stage", "ir")
     assert status == 0 and "Sphere(radius=1.5)" in text
-    assert "[[1.,0.,0.,0.], [0.,1.,0.,1.], [0.,0.,1.,0.]]" in text
+    assert "transform [[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 1.0], [0.0, 0.0, 1.0, 0.0]]" in text
 
 
 def test_dump_ast_shows_two_rolls_and_a_comment(proc_file: ProcFile, capsys: Cap) -> None:

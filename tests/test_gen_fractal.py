@@ -14,6 +14,7 @@ from PIL import Image
 import procc
 import procc.compiler.generators  # noqa: F401  (registers the builders before `check`)
 from procc.compiler import ir
+from procc.compiler.kernels import escape as E
 from procc.errors import EvalError, LimitExceeded
 
 LOG = math.log
@@ -261,6 +262,7 @@ def test_the_lectures_two_julia_sets(tmp_path: Path) -> None:
     ev = procc.evaluator(_write(tmp_path, text))
     a, b = ev.built["a"], ev.built["b"]
     assert a.stats["connected"] is True and a.stats["critical_escape"] is None
+    assert a.stats["connected_by"] == "main cardioid"
     assert b.stats["connected"] is False and b.stats["critical_escape"] == 63
     inside_a = ~(a.extra["values"] >= 0)
     # one filled piece (8-connected: the set is a quasi-disc with narrow necks near c's cusp)
@@ -309,5 +311,70 @@ def test_julia3d_is_povrays_julia_fractal(tmp_path: Path) -> None:
 
 def test_escape_work_limit(tmp_path: Path) -> None:
     text = "escape m { iterations 100000  resolution 4000 x 4000 }\nplace m\n"
-    with pytest.raises(LimitExceeded, match="too much work"):
+    with pytest.raises(LimitExceeded, match="too much work") as err:
         procc.build(_write(tmp_path, text))
+    assert "1,600,000,000,000 pixel-iterations, limit 20,000,000,000" in err.value.message
+    assert "--max-work N" in (err.value.hint or "")
+    assert err.value.span is not None and err.value.span.column == text.index("resolution") + 1
+    # the limit is --max-work: a small one refuses a small image, a large one lets it through
+    small = "escape m { iterations 100  resolution 40 x 30 }\nplace m\n"
+    with pytest.raises(LimitExceeded, match="120,000 pixel-iterations, limit 100,000"):
+        procc.build(_write(tmp_path, small), max_work=100_000)
+    (st,) = procc.build(_write(tmp_path, small), max_work=120_000).stats
+    assert st["resolution"] == [40, 30]
+
+
+def test_escape_image_size_limit(tmp_path: Path) -> None:
+    text = "escape m { iterations 1  resolution 20000 x 10 }\nplace m\n"
+    with pytest.raises(LimitExceeded, match="20000 x 10 image is larger than 16384") as err:
+        procc.build(_write(tmp_path, text))
+    assert "--max-image N" in (err.value.hint or "")
+    with pytest.raises(LimitExceeded, match="1000 x 10 image is larger than 999 x 999"):
+        procc.build(_write(tmp_path, "escape m { iterations 1  resolution 1000 x 10 }\n"
+                                     "place m\n"), max_image=999)
+
+
+# ---- is the Julia set connected? (the critical orbit, not a fixed iteration count) ------------
+
+
+def _julia(tmp_path: Path, c: str, extra: str = "") -> tuple[dict, list]:
+    text = f"escape j {{ kind julia  c {c}  resolution 8 x 8{extra} }}\nplace j\n"
+    scene = procc.build(_write(tmp_path, text))
+    (st,) = scene.stats
+    return st, list(scene.warnings)
+
+
+def test_julia_connected_does_not_depend_on_the_image_iterations(tmp_path: Path) -> None:
+    # With a fixed 50 (or the default 256) iterations both orbits look bounded; they escape
+    # at steps 63 and 312.
+    st, warned = _julia(tmp_path, "[-0.012, 0.74]", "  iterations 50")
+    assert (st["connected"], st["critical_escape"], st["connected_by"]) == (False, 63, "escapes")
+    st, warned2 = _julia(tmp_path, "[0.2501, 0]")
+    assert st["iterations"] == 256
+    assert (st["connected"], st["critical_escape"]) == (False, 312)
+    assert warned == warned2 == []
+
+
+def test_julia_connected_by_a_cycle(tmp_path: Path) -> None:
+    st, warned = _julia(tmp_path, "[-0.12, 0.75]", "  iterations 20")     # the rabbit
+    assert (st["connected"], st["critical_escape"], st["connected_by"]) == (True, None,
+                                                                           "attracting cycle")
+    st, _ = _julia(tmp_path, "[0, 1]")                                    # a dendrite
+    assert (st["connected"], st["connected_by"]) == (True, "pre-periodic")
+    st, _ = _julia(tmp_path, "[0.3, 0.5]", "  power 3")
+    assert st["connected"] is E.critical_orbit(0.3 + 0.5j, 3).connected
+    assert warned == []
+
+
+def test_julia_undecided_is_a_warning_at_c(tmp_path: Path) -> None:
+    # -0.75 + 1e-9 i lies outside, in the neck between cardioid and bulb, but its orbit needs
+    # about pi / 1e-9 steps to escape: no answer within the budget, and none is made up.
+    st, warned = _julia(tmp_path, "[-0.75, 0.000000001]", "  iterations 50")
+    assert st["connected"] == "undecided" and st["critical_escape"] is None
+    (w,) = warned
+    assert w.kind == "warning"
+    assert w.message == ("escape 'j': cannot tell whether this Julia set is connected: the orbit "
+                         "of 0 neither escaped nor settled on a cycle in 1,048,576 steps")
+    col = len("escape j { kind julia  ") + 1                              # `c [...]`
+    assert (w.span.line, w.span.column, w.span.end_column) == (1, col, col + 22)
+    assert "boundary of the Mandelbrot set" in w.hint

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import io
 import json
 import subprocess
 import sys
@@ -239,7 +240,9 @@ def test_cli_dump_word_segments_and_stats_json(tmp_path: Path) -> None:
     r = run("dump", str(p), "--stage", "word", "--step", "1", "-q")
     assert r.stdout.strip() == "F+F"
     r = run("dump", str(p), "--stage", "segments", "-q")
-    rows = [list(map(float, line.split())) for line in r.stdout.splitlines()]
+    header, *lines = r.stdout.splitlines()
+    assert header == "# x0 y0 z0 x1 y1 z1 width"
+    rows = [list(map(float, line.split())) for line in lines]
     assert len(rows) == 4 and rows[0] == [0, 0, 0, 0, 1, 0, 0.1]
     assert np.allclose(rows[1][:6], [0, 1, 0, -1, 1, 0])
     r = run("stats", str(p), "--json", "-q")
@@ -247,6 +250,44 @@ def test_cli_dump_word_segments_and_stats_json(tmp_path: Path) -> None:
     assert obj["name"] == "t" and obj["kind"] == "lsystem" and obj["segments"] == 4
     assert obj["modules"] == 7 and np.allclose(obj["end"], [0, 0, 0], atol=1e-12)  # a square
     assert np.allclose(obj["bbox"], [[-1, 0, 0], [0, 1, 0]], atol=1e-12)
+
+
+def test_dump_segments_reads_back_exactly(tmp_path: Path) -> None:
+    # 25.7 degrees and a tropism: coordinates that %g (six digits) would round
+    p = tmp_path / "r.proc"
+    p.write_text(_lsys("F", "F -> F[+F]F[-F]F", 25.7, 3, "  tropism [0, -1, 0] 0.2\n"
+                       "  width 0.1  width_decay 0.7"))
+    r = subprocess.run([sys.executable, "-m", "procc", "dump", str(p), "--stage", "segments",
+                        "-q"], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    header, *lines = r.stdout.splitlines()
+    assert header.split() == ["#", "x0", "y0", "z0", "x1", "y1", "z1", "width"]
+    got = np.array([[float(v) for v in line.split()] for line in lines])
+    res = procc.evaluator(str(p)).built["t"].extra["turtle"]
+    want = np.column_stack([res.starts, res.ends, res.widths])
+    assert got.shape == want.shape == (125, 7)
+    assert np.array_equal(got, want)                               # bit for bit
+    assert any(len(f"{v:g}") < len(repr(v)) for v in want.ravel())  # %g would not have been
+    assert np.array_equal(np.loadtxt(io.StringIO(r.stdout), ndmin=2), want)
+
+
+def test_dump_ir_numbers_read_back_exactly(tmp_path: Path) -> None:
+    p = tmp_path / "i.proc"
+    p.write_text("scene { camera { at [0.1, 2/3, -5]  look_at [0, 1, 0] } }\n"
+                 "place sphere(1/7) at [1/3, 0, 0] scale 1.7\n")
+    r = subprocess.run([sys.executable, "-m", "procc", "dump", str(p), "--stage", "ir", "-q"],
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    scene = procc.build(str(p))
+    cam = next(line for line in r.stdout.splitlines() if line.startswith("camera"))
+    at = [float(v) for v in cam.split("[")[1].split("]")[0].split(",")]
+    assert at == list(scene.camera.location) and at[1] == 2 / 3
+    (obj,) = scene.objects
+    line = next(line for line in r.stdout.splitlines() if line.startswith("Sphere("))
+    assert float(line.split("radius=")[1].split(")")[0]) == obj.shape.radius == 1 / 7
+    rows = line.split("transform ")[1]
+    nums = [float(v) for v in rows.replace("[", " ").replace("]", " ").replace(",", " ").split()]
+    assert nums == np.asarray(obj.transform)[:3].ravel().tolist()
 
 
 def test_svg_drawing(tmp_path: Path) -> None:

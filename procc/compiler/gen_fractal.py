@@ -44,7 +44,7 @@ from procc.compiler.kernels import terrain as T
 from procc.compiler.props import Props, as_float, as_vec
 from procc.compiler.scope import ChainResolver, DeclInstance, DeclRef, derive_rng, eval_in
 from procc.dsl import ast
-from procc.errors import EvalError, LimitExceeded, SourceSpan
+from procc.errors import EvalError, LimitExceeded, SourceSpan, warn
 
 _TRANSFORM_KEYS = ("scale", "rotate", "translate", "at", "matrix")
 _BASE_SYMBOLS = ("segment", "triangle", "tetrahedron", "point")
@@ -557,7 +557,6 @@ def build_ifs(ctx: GenContext) -> Built:
 # ---- escape-time fractals ---------------------------------------------------------------------
 
 _KINDS = ("mandelbrot", "multibrot", "julia", "julia3d")
-_MAX_WORK = 2e10               # pixels × iterations: keeps one image to well under a minute
 _SLAB = 0.002                  # thickness of the picture slab, relative to its width
 
 
@@ -613,12 +612,38 @@ def _julia3d(ctx: GenContext, p: Props) -> Built:
     return Built(ir.Placed(shape, material=mat, name=ctx.name, origin=ctx.decl.span), stats)
 
 
-def critical_escape(c: complex, iterations: int, power: int) -> int | None:
-    """Iteration at which the orbit of the critical point 0 escapes, None if it stays bounded
-    (then the Julia set is connected; Fatou-Julia)."""
-    n, _ = E.escape_count(np.array([0j]), c, iterations, power=power,
-                          bailout=max(2.0, abs(c)))
-    return None if n[0] < 0 else int(n[0])
+def _escape_limits(ctx: GenContext, p: Props, w: int, h: int, iters: int) -> None:
+    """The image-size and work limits (``--max-image``, ``--max-work``) of one escape image."""
+    o = ctx.options
+    if w > o.max_image or h > o.max_image:
+        it = p.item("resolution")
+        raise LimitExceeded(f"escape '{ctx.decl.name}': a {w} x {h} image is larger than "
+                            f"{o.max_image} x {o.max_image}",
+                            it.span if it else ctx.decl.name_span,
+                            hint="lower the resolution, or raise the limit with --max-image N")
+    if w * h * iters > o.max_work:
+        it = p.item("resolution") or p.item("iterations")
+        raise LimitExceeded(f"escape '{ctx.decl.name}': {w} x {h} pixels at {iters} iterations "
+                            f"is too much work ({w * h * iters:,} pixel-iterations, limit "
+                            f"{o.max_work:,})", it.span if it else ctx.decl.name_span,
+                            hint="lower the resolution or the iterations, or raise the limit "
+                                 "with --max-work N")
+
+
+def _julia_connected(ctx: GenContext, p: Props, c: complex, power: int) -> dict[str, Any]:
+    """The ``connected`` stats of a Julia set, decided from the orbit of the critical point 0
+    (:func:`escape.critical_orbit`); an orbit that decides nothing is a warning."""
+    orbit = E.critical_orbit(c, power)
+    if orbit.connected is None:
+        it = p.item("c")
+        warn(f"escape '{ctx.decl.name}': cannot tell whether this Julia set is connected: the "
+             f"orbit of 0 neither escaped nor settled on a cycle in {orbit.steps:,} steps",
+             it.span if it else ctx.decl.name_span,
+             hint="c lies on or very near the boundary of the Mandelbrot set; `procc stats` "
+                  "reports connected: \"undecided\"")
+    return {"critical_escape": orbit.escape,
+            "connected": "undecided" if orbit.connected is None else orbit.connected,
+            "connected_by": orbit.reason}
 
 
 @generator("escape")
@@ -633,12 +658,7 @@ def build_escape(ctx: GenContext) -> Built:
     width = p.num("width", 3.0, lo=0.0, lo_open=True)
     iters = p.int("iterations", 256, lo=1, hi=10_000_000)
     w, h = p.dims("resolution", (640, 480))
-    if w > 16384 or h > 16384 or w * h * iters > _MAX_WORK:
-        it = p.item("resolution") or p.item("iterations")
-        raise LimitExceeded(f"escape '{ctx.decl.name}': {w} x {h} pixels at {iters} iterations "
-                            f"is too much work (limit {_MAX_WORK:.0e} pixel-iterations, images "
-                            f"up to 16384 x 16384)", it.span if it else ctx.decl.name_span,
-                            hint="lower the resolution or the iterations")
+    _escape_limits(ctx, p, w, h, iters)
     power = p.int("power", 3 if kind == "multibrot" else 2, lo=2, hi=16)
     if ctx.checking:                   # check mode: a tiny image (a texture, a relief's source)
         w, h, iters = min(w, 4), min(h, 4), min(iters, 8)
@@ -669,9 +689,7 @@ def build_escape(ctx: GenContext) -> Built:
     }
     if julia:
         assert c is not None
-        esc = critical_escape(c, iters, power)
-        stats["critical_escape"] = esc
-        stats["connected"] = esc is None
+        stats.update(_julia_connected(ctx, p, c, power))
     placed = ir.Placed(ir.Group((inner,)), material=mat.name, name=ctx.name, origin=ctx.decl.span)
     return Built(placed, stats, {"material": mat, "values": values, "rgb": rgb,
                                  "pixel_size": px})
@@ -774,5 +792,5 @@ def heightfield_shape(ev: Evaluator, call: ast.Call, resolver: Any) -> ir.Placed
 SHAPE_FUNCS["heightfield"] = heightfield_shape
 
 __all__ = ["MapSet", "read_maps", "check_contractive", "embed_3d", "build_ifs", "build_escape",
-           "heightfield_shape", "critical_escape", "png_bytes", "triangle_mesh",
+           "heightfield_shape", "png_bytes", "triangle_mesh",
            "tetrahedron_mesh", "tetrahedron_vertices", "relief", "option"]

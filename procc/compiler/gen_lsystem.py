@@ -21,7 +21,7 @@ from procc.compiler.kernels import turtle as T
 from procc.compiler.props import Props, as_float, as_vec
 from procc.compiler.scope import ChainResolver, DeclRef, eval_in
 from procc.dsl import ast
-from procc.errors import EvalError, LimitExceeded, SourceSpan
+from procc.errors import EvalError, LimitExceeded, SourceSpan, warn
 from procc import progress
 
 _TURTLE_OPS = {
@@ -328,10 +328,30 @@ def _turtle_spec(p: Props, mods: Modules, palette: np.ndarray, surfaces: list[st
         tropism = tuple(float(c) for c in as_vec(vals[0], it.args[0].value.span, "tropism", 3))
         if len(vals) > 1:
             e = as_float(vals[1], it.args[1].value.span, "tropism elasticity")
+        _check_tropism(tropism, e, it)
+    elif e != 0.0:
+        el = p.item("elasticity")
+        warn(f"elasticity {e:g} bends nothing: there is no tropism direction",
+             el.span if el else None, hint="add the direction, e.g. `tropism [0, -1, 0]`")
     return T.TurtleSpec(
         ops=ops, surface_index=surf, angle=p.num("angle", 90.0), step=p.num("step", 1.0, lo=0),
         width=p.num("width", 0.1, lo=0), width_decay=p.num("width_decay", 0.7, lo=0),
         length_scale=1.0, tropism=tropism, elasticity=e, n_colors=len(palette))
+
+
+def _check_tropism(t: tuple[float, ...], e: float, it: ast.Item) -> None:
+    """A tropism that cannot bend anything (ABOP eq. 2.1 turns by e * |H x T|) is a warning."""
+    if e == 0.0:
+        warn("tropism bends nothing: its elasticity is 0", it.span,
+             hint=f"give the elasticity after the direction, e.g. `tropism {_vec_text(t)} 0.2`, "
+                  "or as `elasticity 0.2`")
+    elif not any(t):
+        warn("tropism bends nothing: its direction is [0, 0, 0]", it.span,
+             hint="give the direction to bend toward, e.g. `tropism [0, -1, 0]` for gravity")
+
+
+def _vec_text(t: tuple[float, ...]) -> str:
+    return "[" + ", ".join(f"{v:g}" for v in t) + "]"
 
 
 def _materials(ctx: GenContext, p: Props) -> tuple[dict[int, str], str | None]:
@@ -539,16 +559,19 @@ def build_lsystem(ctx: GenContext) -> Built:
         text = K.word_to_text(w, alphabet)
         return (lecture_text(w, alphabet) if spec.lecture else text) + "\n"
 
-    def dump_segments(step: int | None) -> str:
+    def dump_segments(step: int | None) -> tuple[tuple[str, ...], np.ndarray]:
         rows = np.column_stack([res.starts, res.ends, res.widths]) if len(res.starts) else \
             np.zeros((0, 7))
-        return "".join(" ".join(f"{v:g}" for v in row) + "\n" for row in rows.tolist())
+        return SEGMENT_COLUMNS, rows       # `procc dump` prints it under a header line
 
     used = sorted(set(res.colors.tolist())) or [0]
     placed = ir.Placed(ir.Group(tuple(parts)), name=ctx.name, origin=ctx.decl.span,
                        material=_material_for(spec, ctx, int(used[0])))
     return Built(placed, stats, {"dump_word": dump_word, "dump_segments": dump_segments,
                                  "word": word, "turtle": res, "spec": spec})
+
+
+SEGMENT_COLUMNS = ("x0", "y0", "z0", "x1", "y1", "z1", "width")   # `dump --stage segments`
 
 
 def lecture_text(word: K.Word, alphabet: K.Alphabet) -> str:

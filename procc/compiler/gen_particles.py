@@ -37,7 +37,7 @@ from procc.compiler.kernels.heightfield import HeightfieldCollider
 from procc.compiler.props import Props, as_choice, as_float, as_vec
 from procc.compiler.scope import DeclInstance, DeclRef
 from procc.dsl import ast
-from procc.errors import EvalError, LimitExceeded, SourceSpan
+from procc.errors import EvalError, LimitExceeded, SourceSpan, warn
 
 MAX_GRID = 256                  # cells along the longest side of a media / blobs grid
 
@@ -1946,6 +1946,21 @@ def _cloth_colours(p: Props, spec: C.ClothSpec, n: int
     return tuple(float(c) for c in val.mean(axis=0)), np.clip(val, 0.0, 1.0)  # type: ignore
 
 
+def _warn_blown_up(ctx: GenContext, spec: C.ClothSpec, res: C.ClothResult) -> None:
+    """A run whose structural strain went past :func:`cloth.blown_up_strain` is a warning."""
+    if not res.max_stretch.size:
+        return
+    peak, limit = float(res.max_stretch.max()), C.blown_up_strain(spec)
+    if peak > limit:
+        at = int(np.argmax(res.max_stretch) + 1) * res.time / res.max_stretch.size
+        cause = ("or a stretch_limit (stretch_limit 0.1)" if spec.stretch_limit is None else
+                 f"(collisions pushed it past stretch_limit {spec.stretch_limit:g})")
+        warn(f"cloth '{ctx.decl.name}' blew up: a structural spring reached {peak + 1:.3g} times "
+             f"its rest length (peak_stretch {peak:.3g} at t = {at:.3g} s; more than {limit:g} "
+             f"is not a stretch but a failed simulation)", ctx.decl.name_span,
+             hint=f"use a smaller dt or more substeps {cause}")
+
+
 @generator("cloth")
 def build_cloth(ctx: GenContext) -> Built:
     spec, ents = read_cloth(ctx)
@@ -1983,6 +1998,7 @@ def build_cloth(ctx: GenContext) -> Built:
         "peak_stretch": float(res.max_stretch.max()) if res.max_stretch.size else 0.0,
         "bbox": _bbox([verts]),
     }
+    _warn_blown_up(ctx, spec, res)
     nx = int(res.positions.shape[1])     # a mesh cloth is one row of V vertices
 
     def dump_state(step: int | None) -> str:

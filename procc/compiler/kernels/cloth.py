@@ -43,6 +43,12 @@ Vec3 = Union[Sequence[float], FloatArray]
 
 _TINY = 1e-300
 _DIRECT_LIMIT = 20_000  # constraint count up to which the stretch projection uses a direct solve
+# A structural strain past this has torn the cloth, not stretched it: with a stretch limit the
+# limiter holds springs near it and only a failed collision or solve can get this far (a cloth
+# draped over a sphere or a post peaks at 0.2-0.8); without one a strain of 10 is 11 x the rest
+# length, past any cloth.
+_BLOWN_STRAIN = 2.0
+_BLOWN_STRAIN_UNLIMITED = 10.0
 
 
 
@@ -1311,6 +1317,15 @@ def simulate_cloth(
         iters,
         frames * sub * h,
     )
+
+
+def blown_up_strain(spec: ClothSpec) -> float:
+    """The structural strain ``l / L - 1`` past which a run of ``spec`` has blown up rather than
+    stretched: 2 (a spring at three times its rest length) or four times the stretch limit,
+    whichever is larger; 10 without a stretch limit."""
+    if spec.stretch_limit is None:
+        return _BLOWN_STRAIN_UNLIMITED
+    return max(_BLOWN_STRAIN, 4.0 * float(spec.stretch_limit))
 
 
 def _post_step(model: ClothModel, st: _State, h: float, t: float) -> None:

@@ -16,6 +16,16 @@ time without tests (2, then 4, then 16 iterations per block as the orbits get ol
 block the escaped points are located exactly by re-running the block from its saved start (only
 for those points, in large batches), and the pool is compacted and refilled.  Once
 ``|z| > bailout >= max(2, |c|)`` the orbit never returns, so testing once per block loses nothing.
+
+The Julia set of ``z**d + c`` is connected exactly when the orbit of the critical point 0 stays
+bounded (Fatou, Julia).  :func:`critical_orbit` decides that without a fixed iteration count:
+exactly while the orbit's binary fractions stay short (an escape, or a repeat: pre-periodic);
+by exact region tests (the closed main cardioid and period-2 bulb, the Multibrot set's real
+segment); else by following the orbit in floating point, where a return close to an earlier
+point is handed to Newton's method to find an attracting cycle (connected), and an escape is
+accepted only when a running bound of the rounding errors says it is beyond doubt, or after a
+re-run in decimal arithmetic with enough digits.  What none of these settles within the budget
+(parabolic and Siegel parameters, points within rounding of the boundary) is "undecided".
 """
 
 from __future__ import annotations
@@ -485,6 +495,7 @@ _NEWTON = 40               # ... by Newton's method for a cycle through it
 _ATTRACTING = 1.0 - 1e-6   # a cycle whose |multiplier| is below this is attracting past rounding
 _DOUBT = 1e-6              # an escape is certain when the orbit's rounding error stays below this
 _MAX_DIGITS = 2000         # escapes in doubt are re-run in decimal arithmetic up to this precision
+_DECIMAL_STEPS = 1 << 20   # ... and for this many decimal orbit steps in all (about 3 s)
 
 
 @dataclass(frozen=True, slots=True)
@@ -495,10 +506,11 @@ class CriticalOrbit:
     ----------
     connected : True or False, or None when the orbit did not decide within the budget.
     escape : first n with ``|z_n| > bailout`` (then disconnected), else None.
-    reason : "escapes", "pre-periodic", "main cardioid", "period-2 bulb", "attracting cycle"
-        or "undecided".
+    reason : "escapes", "pre-periodic", "main cardioid", "period-2 bulb", "real segment",
+        "attracting cycle" or "undecided".
     period : period of the exact or attracting cycle, else None.
-    steps : orbit steps followed in floating point.
+    steps : orbit steps followed in floating point (or, for an undecided escape that rounding
+        put in doubt, the longest decimal re-run); 0 when decided exactly.
     """
 
     connected: bool | None
@@ -533,13 +545,15 @@ def critical_orbit(
     _check_iteration(budget, power, r)
     if r < abs(cc):
         raise ValueError(f"bailout {r} must be at least |c| = {abs(cc)}")
-    period = _exact_cycle(cc, power)
-    if period is not None:
-        return CriticalOrbit(True, None, "pre-periodic", period, 0)
+    exact = _exact_orbit(cc, power, None if bailout is None else r)
+    if exact is not None:
+        return exact
     region = _closed_cardioid_or_bulb(cc) if power == 2 else None
+    if region is None and cc.imag == 0.0 and _real_bounded(Fraction(cc.real), power):
+        region = "real segment"
     if region is not None:
         return CriticalOrbit(True, None, region, None, 0)
-    return _follow(cc, power, int(budget), r * r)
+    return _follow(cc, power, int(budget), r)
 
 
 def _gauss_power(z: tuple[Fraction, Fraction], power: int) -> tuple[Fraction, Fraction]:
@@ -553,20 +567,31 @@ def _gauss_power(z: tuple[Fraction, Fraction], power: int) -> tuple[Fraction, Fr
     return out
 
 
-def _exact_cycle(c: complex, power: int) -> int | None:
-    """Period of the exact orbit of 0 (``c`` is a binary fraction) when it repeats early."""
+def _exact_orbit(c: complex, power: int, r: float | None) -> CriticalOrbit | None:
+    """The answer of the exact orbit of 0 (``c`` is a binary fraction) while its numbers stay
+    short: an escape past the bailout ``r`` (None: exactly ``max(2, |c|)``), or a repeat.
+    Exact, because an orbit on the circle itself, as ``z_1 = c`` is when ``|c| > 2``, is a tie
+    that no floating-point precision resolves.  Step 2 is always reached, which decides every
+    ``|c| > 2`` (``|z_2| >= |c|**d - |c| > |c|``)."""
     cr, ci = Fraction(c.real), Fraction(c.imag)
+    r2 = max(Fraction(4), cr * cr + ci * ci) if r is None else Fraction(r) ** 2
     z = (Fraction(0), Fraction(0))
     seen = {z: 0}
     for n in range(1, _EXACT_STEPS + 1):
         zr, zi = _gauss_power(z, power)
         z = (zr + cr, zi + ci)
+        if z[0] * z[0] + z[1] * z[1] > r2:
+            return CriticalOrbit(False, n, "escapes", None, 0)
         if z in seen:
-            return n - seen[z]
-        if max(max(q.numerator.bit_length(), q.denominator.bit_length()) for q in z) > _EXACT_BITS:
+            return CriticalOrbit(True, None, "pre-periodic", n - seen[z], 0)
+        if n >= 2 and _bits(z) > _EXACT_BITS:
             return None
         seen[z] = n
     return None
+
+
+def _bits(z: tuple[Fraction, Fraction]) -> int:
+    return max(max(q.numerator.bit_length(), q.denominator.bit_length()) for q in z)
 
 
 def _closed_cardioid_or_bulb(c: complex) -> str | None:
@@ -579,6 +604,18 @@ def _closed_cardioid_or_bulb(c: complex) -> str | None:
     if (x + 1) ** 2 + y * y <= Fraction(1, 16):
         return "period-2 bulb"
     return None
+
+
+def _real_bounded(c: Fraction, power: int) -> bool:
+    """Whether real ``c`` lies in the Multibrot set's real segment (exact test).  The orbit of 0
+    stays real; for ``0 < c`` it climbs monotonically and is bounded exactly when ``x**d + c = x``
+    has a positive root, i.e. ``c**(d-1) <= (d-1)**(d-1) / d**d`` (1/4 for d = 2); for ``c < 0``
+    an odd d mirrors that, and an even d keeps the orbit in ``[-b, b]`` (b the largest fixed
+    point) exactly when ``c >= -b``, i.e. ``|c|**(d-1) <= 2`` (c >= -2 for d = 2)."""
+    d = power
+    if c >= 0 or d % 2:
+        return abs(c) ** (d - 1) <= Fraction((d - 1) ** (d - 1), d ** d)
+    return (-c) ** (d - 1) <= 2
 
 
 def _map(z: complex, c: complex, power: int) -> complex:
@@ -617,12 +654,12 @@ def _first_escape(z: complex, c: complex, power: int, k: int, r2: float) -> int:
     return k
 
 
-def _follow(c: complex, power: int, budget: int, r2: float) -> CriticalOrbit:
+def _follow(c: complex, power: int, budget: int, r: float) -> CriticalOrbit:
     """Follow the orbit of 0 in blocks, probing for a cycle after steps 16, 32, 64 …"""
-    z, n, probe = 0j, 0, 16
+    z, n, probe, r2 = 0j, 0, 16, r * r
     while n < budget:
         if n >= probe:
-            z, n, found = _probe(z, n, min(probe, _MAX_PERIOD, budget - n), c, power, r2,
+            z, n, found = _probe(z, n, min(probe, _MAX_PERIOD, budget - n), c, power, r,
                                  budget)
             if found is not None:
                 return found
@@ -631,12 +668,12 @@ def _follow(c: complex, power: int, budget: int, r2: float) -> CriticalOrbit:
         k = min(_ORBIT_BLOCK, budget - n, probe - n)
         start, z = z, _run(z, c, power, k)
         if not _inside(z, r2):
-            return _settle(c, power, n + _first_escape(start, c, power, k, r2), budget, r2)
+            return _settle(c, power, n + _first_escape(start, c, power, k, r2), budget, r)
         n += k
     return CriticalOrbit(None, None, "undecided", None, n)
 
 
-def _probe(z: complex, n: int, k: int, c: complex, power: int, r2: float, budget: int
+def _probe(z: complex, n: int, k: int, c: complex, power: int, r: float, budget: int
            ) -> tuple[complex, int, CriticalOrbit | None]:
     """Up to ``k`` steps tested one by one: an escape, or a return close to the start that
     Newton's method turns into an attracting cycle, is an answer.  Returns (z, n, answer)."""
@@ -644,8 +681,8 @@ def _probe(z: complex, n: int, k: int, c: complex, power: int, r2: float, budget
     tol2 = (_CLOSE * max(1.0, abs(ref))) ** 2
     for p in range(1, k + 1):
         z = _map(z, c, power)
-        if not _inside(z, r2):
-            return z, n + p, _settle(c, power, n + p, budget, r2)
+        if not _inside(z, r * r):
+            return z, n + p, _settle(c, power, n + p, budget, r)
         d = z - ref
         if d.real * d.real + d.imag * d.imag <= tol2:
             period = _attracting_period(ref, c, power, p)
@@ -655,33 +692,41 @@ def _probe(z: complex, n: int, k: int, c: complex, power: int, r2: float, budget
     return z, n + k, None
 
 
-def _settle(c: complex, power: int, m: int, budget: int, r2: float) -> CriticalOrbit:
+def _settle(c: complex, power: int, m: int, budget: int, r: float) -> CriticalOrbit:
     """The answer for an orbit that escaped at step ``m`` in floating point: certain when the
     rounding errors carried along the orbit stay small; otherwise the orbit is re-run in
     decimal arithmetic, with as many digits as those errors call for, until an escape is
-    certain at some precision (undecided past ``_MAX_DIGITS``: near the boundary of the
-    Mandelbrot set rounding alone can make an orbit escape)."""
-    gain = _float_gain(c, power, m, r2)
-    digits, limit = 16, m
-    while not _certain(gain, digits):
-        need = 0.0 if gain is None else math.log10(gain) - math.log10(_DOUBT)
-        digits = max(2 * digits, int(need) + 20)
-        if digits > _MAX_DIGITS:
-            return CriticalOrbit(None, None, "undecided", None, limit)
+    certain at some precision.  Undecided when the orbit stays bounded at a precision that
+    can tell, or past ``_MAX_DIGITS`` digits or ``_DECIMAL_STEPS`` decimal steps: near the
+    boundary of the Mandelbrot set rounding alone can make an orbit escape, or keep it in."""
+    gain, clear = _float_gain(c, power, m, r)
+    if clear and _certain(gain, 16):
+        return CriticalOrbit(False, m, "escapes", None, m)
+    digits, limit, work = 16, m, 0
+    while True:
+        digits = max(2 * digits, _digits_for(gain))
         limit = min(budget, 4 * limit + 4096)
-        got, gain = _decimal_escape(c, power, limit, r2, digits)
-        if got is None:
-            return CriticalOrbit(None, None, "undecided", None, limit)
-        m = got
-    return CriticalOrbit(False, m, "escapes", None, m)
+        work += limit
+        if digits > _MAX_DIGITS or work > _DECIMAL_STEPS:
+            return CriticalOrbit(None, None, "undecided", None, max(m, work - limit))
+        got, gain, clear = _decimal_escape(c, power, limit, r, digits)
+        if clear and (got is None or _certain(gain, digits)):
+            return (CriticalOrbit(None, None, "undecided", None, max(m, limit)) if got is None
+                    else CriticalOrbit(False, got, "escapes", None, m))
+        limit = limit if got is None else got
 
 
-def _certain(gain: float | None, digits: int) -> bool:
+def _digits_for(gain: float) -> int:
+    """Decimal digits that bring an error of ``gain`` roundings below ``_DOUBT``, with room."""
+    if not math.isfinite(gain):
+        return _MAX_DIGITS + 1
+    return int(math.log10(gain) - math.log10(_DOUBT)) + 20 if gain > 1.0 else 0
+
+
+def _certain(gain: float, digits: int) -> bool:
     """Whether an error of ``gain`` roundings (see :func:`_gain`) is below ``_DOUBT``."""
-    if gain is None:
-        return False
     u_log = -53 * math.log10(2.0) if digits <= 16 else 1.0 - digits
-    return gain == 0.0 or math.log10(gain) + u_log <= math.log10(_DOUBT)
+    return gain == 0.0 or math.isfinite(gain) and math.log10(gain) + u_log <= math.log10(_DOUBT)
 
 
 def _gain(gain: float, a: float, a_next: float, ac: float, power: int) -> float:
@@ -690,40 +735,35 @@ def _gain(gain: float, a: float, a_next: float, ac: float, power: int) -> float:
     return power * a ** (power - 1) * gain + 4.0 * (a ** power + ac + a_next)
 
 
-def _near_circle(a: float, gain: float, r: float, digits: int) -> bool:
-    """Whether an error of ``gain`` roundings could put ``|z| = a`` on the other side of the
-    bailout circle (or the bound has overflowed)."""
-    if not math.isfinite(gain):
-        return True
-    u = 2.0 ** -53 if digits <= 16 else 10.0 ** max(1 - digits, -300)
-    return abs(a - r) <= u * gain
-
-
-def _float_gain(c: complex, power: int, m: int, r2: float) -> float | None:
+def _float_gain(c: complex, power: int, m: int, r: float) -> tuple[float, bool]:
     """Largest rounding-error bound (:func:`_gain`) of the floating-point orbit up to step
-    ``m``, None when it could hide which side of the bailout circle a step is on."""
-    r, ac = math.sqrt(r2), abs(c)
-    z, gain, worst = 0j, 0.0, 0.0
+    ``m``, and whether no step lies within that bound of the bailout circle (which side of
+    it the step is on is then beyond doubt)."""
+    ac, u = abs(c), 2.0 ** -53
+    z, gain, worst, clear = 0j, 0.0, 0.0, True
     for _ in range(m):
         a = abs(z)
         z = _map(z, c, power)
         gain = _gain(gain, a, abs(z), ac, power)
-        if _near_circle(abs(z), gain, r, 16):
-            return None
         worst = max(worst, gain)
-    return worst
+        clear = clear and math.isfinite(gain) and abs(abs(z) - r) > u * gain
+    return worst, clear
 
 
-def _decimal_escape(c: complex, power: int, limit: int, r2: float, digits: int
-                    ) -> tuple[int | None, float | None]:
+def _decimal_escape(c: complex, power: int, limit: int, r: float, digits: int
+                    ) -> tuple[int | None, float, bool]:
     """First step <= ``limit`` at which the orbit of 0, computed with ``digits`` significant
-    digits, leaves the bailout disc (or None), and its rounding-error bound (:func:`_gain`;
-    None when it could hide which side of the bailout circle a step is on)."""
-    r, ac = math.sqrt(r2), abs(c)
-    gain, worst, a = 0.0, 0.0, 0.0
+    digits, leaves the bailout disc (or None), its rounding-error bound (:func:`_gain`), and
+    False when a step lay within that bound of the bailout circle (the run stops there)."""
+    ac, gain, worst, a = abs(c), 0.0, 0.0, 0.0
     with localcontext() as ctx:
+        ctx.prec = 400
+        rd = Decimal(r)                        # exact, as are Decimal(float) and this square
+        rd2 = rd * rd
         ctx.prec = digits
-        cr, ci, bound = Decimal(c.real), Decimal(c.imag), Decimal(r2)
+        cr, ci = Decimal(c.real), Decimal(c.imag)
+        u = Decimal(10) ** (1 - digits)
+        uf = 10.0 ** max(1 - digits, -300)
         x = y = Decimal(0)
         for n in range(1, limit + 1):
             x, y = _decimal_power(x, y, power)
@@ -733,11 +773,13 @@ def _decimal_escape(c: complex, power: int, limit: int, r2: float, digits: int
             gain = _gain(gain, a, a_next, ac, power)
             a = a_next
             worst = max(worst, gain)
-            if _near_circle(a, gain, r, digits):
-                return (n if mag2 > bound else None), None
-            if mag2 > bound:
-                return n, worst
-    return None, worst
+            # near the circle (screened in floats) the side is decided in decimal
+            if not math.isfinite(gain) or (abs(a - r) <= uf * gain + 4e-16 * r and
+                                           abs(mag2.sqrt() - rd) <= u * Decimal(gain)):
+                return (n if mag2 > rd2 else None), worst, False
+            if mag2 > rd2:
+                return n, worst, True
+    return None, worst, True
 
 
 def _decimal_power(x: Decimal, y: Decimal, power: int) -> tuple[Decimal, Decimal]:

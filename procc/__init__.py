@@ -5,7 +5,7 @@ Public API (see procc.api): ``load``, ``check``, ``build``, ``emit``, ``write``,
 
 __version__ = "0.1.0"
 
-import procc.render  # noqa: E402,F401  (loaded first: the name `render` is the function below)
+
 from procc.api import Options, build, check, emit, evaluator, load, render, write  # noqa: E402
 from procc.errors import (BackendError, CheckError, EvalError, LimitExceeded,  # noqa: E402
                           ProcError, ProcErrors, ProcImportError, ProcSyntaxError, RenderError,

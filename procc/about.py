@@ -36,7 +36,7 @@ def tool_version(exe: str | None, pattern: str) -> str:
 def version_report() -> str:
     """One line for procc, then one per dependency and renderer."""
     from procc import __version__
-    from procc.render import find_openscad, find_povray
+    from procc.renderers import find_openscad, find_povray
     width = max(len(n) for n in (*LIBRARIES, "POV-Ray", "OpenSCAD"))
     lines = [f"procc {__version__} (Python {platform.python_version()})"]
     lines += [f"  {n:<{width}}  {library_version(n)}" for n in LIBRARIES]

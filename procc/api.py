@@ -18,6 +18,7 @@ import tempfile
 from pathlib import Path
 from typing import Any, Iterator
 
+from procc import formats
 from procc.compiler import ir
 from procc.compiler.check import check_module
 from procc.compiler.evaluate import Evaluator, Options, evaluate
@@ -26,8 +27,8 @@ from procc.dsl.imports import Program, load_program, read_source
 from procc.errors import (BackendError, ProcError, ProcErrors, ProcWarning, SourceSpan,
                           collect_warnings, sort_key)
 
-MESH_FORMATS = ("stl", "obj", "3mf", "glb", "gltf", "ply")
-FORMATS = ("pov", "png", "scad", "svg") + MESH_FORMATS
+FORMATS = tuple(formats.FORMATS)                                   # ("pov", "png", …)
+MESH_FORMATS = tuple(f.ext for f in formats.FORMATS.values() if f.mesh)
 
 
 def load(path: str, *, text: str | None = None, search: list[str] | None = None,
@@ -204,20 +205,12 @@ def evaluator(source: str | Program, options: Options | None = None, **kw: Any) 
 def emit(scene: ir.Scene, fmt: str, **kw: Any) -> bytes:
     """The bytes of ``scene`` in format ``fmt`` (pov, scad, svg, stl, obj, 3mf, glb, gltf, ply)."""
     fmt = fmt.lower().lstrip(".")
-    if fmt == "pov":
-        from procc.backends.pov import emit_pov
-        return emit_pov(scene).encode("utf-8")
-    if fmt == "scad":
-        from procc.backends.scad import emit_scad
-        return emit_scad(scene, mode=kw.get("scad_mode", "auto")).encode("utf-8")
-    if fmt == "svg":
-        from procc.backends.svg import emit_svg
-        return emit_svg(scene).encode("utf-8")
-    if fmt in MESH_FORMATS:
-        from procc.backends.mesh import export_mesh
-        return export_mesh(scene, fmt)
-    raise BackendError(f"unknown output format '.{fmt}'",
-                       hint=f"use one of: {', '.join('.' + f for f in FORMATS)}")
+    f = formats.FORMATS.get(fmt)
+    if f is None or f.emit is None:
+        raise BackendError(f"cannot emit '.{fmt}' as bytes" if f else f"unknown output format "
+                           f"'.{fmt}'", hint="a .png is rendered: use procc.render" if f else
+                           f"use one of: {formats.listing(', ')}")
+    return f.emit(scene, **kw)
 
 
 @contextlib.contextmanager
@@ -260,12 +253,13 @@ def write_assets(scene: ir.Scene, folder: str) -> list[str]:
 
 def write(scene: ir.Scene, out: str, **kw: Any) -> list[str]:
     """Write ``scene`` to ``out`` (format from the extension) plus its assets; atomic."""
-    fmt = Path(out).suffix.lower().lstrip(".")
+    fmt = formats.extension(out)
     if fmt == "png":
         render(scene, out, **kw)
         return [out]
     data = emit(scene, fmt, **kw)
-    written = write_assets(scene, os.path.dirname(os.path.abspath(out))) if fmt == "pov" else []
+    written = write_assets(scene, os.path.dirname(os.path.abspath(out))) \
+        if formats.FORMATS[fmt].assets else []
     write_bytes(out, data)
     return [out, *written]
 
@@ -274,8 +268,7 @@ def render(scene: ir.Scene, png: str, *, renderer: str = "povray", size: tuple[i
            = None, quality: int | None = None, pov_path: str | None = None, quiet: bool = False,
            **kw: Any) -> None:
     """Render a still with POV-Ray (default) or OpenSCAD; never leaves a partial PNG."""
-    import sys
-    R = sys.modules["procc.render"]
+    from procc import renderers as R
     width, height = size or scene.size
     folder = os.path.dirname(os.path.abspath(png))
     if renderer not in ("povray", "openscad"):

@@ -12,7 +12,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from procc import api, progress
+from procc import api, formats, progress
 from procc.compiler.evaluate import Options
 from procc.errors import ProcError, SourceSpan, format_error
 from procc.limits import LIMITS
@@ -85,8 +85,7 @@ def build_parser(command: str | None) -> argparse.ArgumentParser:
                        help="show the versions of procc, its libraries and renderers")
         p.add_argument("file", help="the .proc scene")
         p.add_argument("-o", dest="outputs", action="append", required=True, metavar="OUT",
-                       help="output file: " + " ".join("." + f for f in api.FORMATS)
-                            + " (repeatable)")
+                       help=f"output file: {formats.listing()} (repeatable)")
         out = p.add_argument_group("rendering")
         out.add_argument("--renderer", choices=("povray", "openscad"), default="povray",
                          help="renderer for .png outputs")
@@ -263,10 +262,9 @@ def _build(args: argparse.Namespace, opts: Options, sources: dict[str, str]) -> 
 
 def cmd_compile(args: argparse.Namespace, opts: Options, sources: dict[str, str]) -> int:
     for out in args.outputs:
-        ext = os.path.splitext(out)[1].lower().lstrip(".")
-        if ext not in api.FORMATS:
+        if formats.extension(out) not in formats.FORMATS:
             raise ProcError(f"cannot tell the output format of {out!r}",
-                            hint=f"use one of: {', '.join('.' + f for f in api.FORMATS)}")
+                            hint=f"use one of: {formats.listing(', ')}")
     scene = _build(args, opts, sources)
     povs = [o for o in args.outputs if o.lower().endswith(".pov")]
     # Files first, stills last: a still renders from the .pov this run wrote, never a stale one.

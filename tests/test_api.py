@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 
 import procc
+import procc.renderers
 from procc.compiler import ir
 from procc.dsl.imports import Program
 from procc.errors import BackendError, ProcErrors
@@ -112,7 +113,7 @@ def test_render_uses_the_scene_settings_and_flags_override(
     def fake_render_pov(pov: str, png: str, **kw: Any) -> None:
         calls.append(kw)
         Path(png).write_bytes(b"png")
-    monkeypatch.setattr(sys.modules["procc.render"], "render_pov", fake_render_pov)
+    monkeypatch.setattr(procc.renderers, "render_pov", fake_render_pov)
     scene = procc.build(str(proc_file(SCENE)))
     procc.render(scene, str(tmp_path / "a.png"), quiet=True)
     procc.render(scene, str(tmp_path / "b.png"), size=(64, 48), quality=3, quiet=True)

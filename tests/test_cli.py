@@ -11,6 +11,7 @@ from typing import Any
 import pytest
 
 import procc.api
+import procc.renderers
 from procc import cli
 from procc.errors import RenderError
 from conftest import ProcFile, needs_povray, run_procc
@@ -269,7 +270,7 @@ def test_failing_render_keeps_the_old_still(proc_file: ProcFile, tmp_path: Path,
     def failing(pov: str, png: str, **kw: Any) -> None:
         Path(pov).read_bytes()                            # the temporary .pov exists here
         raise RenderError("POV-Ray failed: simulated")
-    monkeypatch.setattr(sys.modules["procc.render"], "render_pov", failing)
+    monkeypatch.setattr(procc.renderers, "render_pov", failing)
     png = tmp_path / "out.png"
     png.write_bytes(b"old still")
     status, _, err = main(capsys, str(proc_file(SCENE)), "-o", str(png))

@@ -459,7 +459,7 @@ def test_a_fork_at_the_end_of_an_axis_has_one_joint_of_the_thickest_branch() -> 
 
 
 def _render(text: str, folder: Path, name: str, size: tuple[int, int] = (48, 36)) -> np.ndarray:
-    from procc.render import render_pov
+    from procc.renderers import render_pov
 
     pov = folder / f"{name}.pov"
     pov.write_text(text)

@@ -53,3 +53,11 @@ def test_an_expression_imports_no_generator_until_it_needs_one() -> None:
     assert not [m for m in plain if m.startswith("procc.compiler.gen_")]
     noise = _imported_after("from procc.cli import main\nmain(['eval', 'perlin(0.5, 0.25, 0.125)'])")
     assert "procc.compiler.gen_terrain" in noise
+
+
+def test_the_formats_table_lists_the_mesh_backends_formats() -> None:
+    from procc import api, formats
+    from procc.backends import mesh
+    assert {f.ext for f in formats.FORMATS.values() if f.mesh} == set(mesh.FORMATS)
+    assert api.FORMATS == tuple(formats.FORMATS)
+    assert [f.ext for f in formats.FORMATS.values() if f.assets] == ["pov"]

@@ -1,4 +1,4 @@
-"""Tests for the render stage (procc.render): POV-Ray and OpenSCAD subprocesses."""
+"""Tests for the render stage (procc.renderers): POV-Ray and OpenSCAD subprocesses."""
 
 from __future__ import annotations
 
@@ -16,7 +16,7 @@ from procc.compiler import ir
 from procc.errors import RenderError
 
 # The module, not the function `procc.render` that the package exports under the same name.
-render = importlib.import_module("procc.render")
+render = importlib.import_module("procc.renderers")
 
 needs_povray = pytest.mark.skipif(shutil.which("povray") is None, reason="povray not installed")
 needs_openscad = pytest.mark.skipif(shutil.which("openscad") is None

@@ -127,8 +127,10 @@ def test_bbox_and_dump(tmp_path: Path) -> None:
     pts = np.concatenate([cones.starts, cones.ends])
     lo, hi = b.stats["bbox"]
     assert np.allclose(lo, pts.min(axis=0) - 0.05) and np.allclose(hi, pts.max(axis=0) + 0.05)
-    rows = b.extra["dump_segments"](None).splitlines()
-    assert len(rows) == 272 and len(rows[0].split()) == 8
+    columns, rows = b.extra["dump_segments"](None)
+    assert columns == ("x0", "y0", "z0", "x1", "y1", "z1", "r0", "r1")
+    assert rows.shape == (272, 8)
+    assert np.array_equal(rows[:, :3], cones.starts) and np.array_equal(rows[:, 3:6], cones.ends)
 
 
 @pytest.mark.parametrize(("body", "message"), [

@@ -250,9 +250,9 @@ def build_lightning(ctx: GenContext) -> Built:
         "bbox": [(pts.min(axis=0) - rmax).tolist(), (pts.max(axis=0) + rmax).tolist()],
     }
 
-    def dump_segments(step: int | None) -> str:
-        rows = np.column_stack([a, b, ra, rb])
-        return "".join(" ".join(f"{v:g}" for v in row) + "\n" for row in rows.tolist())
+    def dump_segments(step: int | None) -> tuple[tuple[str, ...], np.ndarray]:
+        """The segments as a table: start, end and the radii at both ends."""
+        return ("x0", "y0", "z0", "x1", "y1", "z1", "r0", "r1"), np.column_stack([a, b, ra, rb])
 
     mat = _material(ctx, p)
     placed = ir.Placed(shape, material=mat, name=ctx.name, origin=ctx.decl.span)

@@ -21,7 +21,8 @@ from typing import Any, Iterator
 from procc import formats
 from procc.compiler import ir
 from procc.compiler.check import check_module
-from procc.compiler.evaluate import Evaluator, Options, evaluate
+from procc.compiler.evaluate import Evaluator, evaluate
+from procc.settings import Options
 from procc.compiler.scope import ModuleScope
 from procc.dsl.imports import Program, load_program, read_source
 from procc.errors import (BackendError, ProcError, ProcErrors, ProcWarning, SourceSpan,
@@ -79,24 +80,29 @@ def _options(options: Options | None, kw: dict[str, Any]) -> Options:
     return opts
 
 
-def _name_errors(prog: Program, opts: Options) -> list[ProcError]:
-    """The name and property checks of compiler/check.py, for every module."""
-    scopes: dict[str, ModuleScope] = {}
+Scopes = dict[str, ModuleScope]
+
+
+def _scoped(prog: Program, opts: Options) -> tuple[Scopes, list[ProcError]]:
+    """The scope of every module (built once: evaluation uses them too) and the name and
+    property checks of compiler/check.py."""
+    scopes: Scopes = {}
     errors: list[ProcError] = []
     for path in prog.modules:
         scope = ModuleScope(prog, path, scopes, opts.seed)
         scopes[path] = scope
         errors += check_module(scope)
-    return errors
+    return scopes, errors
 
 
-def _named(source: str | Program, opts: Options) -> Program:
-    """The program, its names and properties checked (evaluation checks the rest)."""
+def _named(source: str | Program, opts: Options) -> tuple[Program, Scopes]:
+    """The program and its scopes, names and properties checked (evaluation checks the
+    rest)."""
     prog = _program(source, opts)
-    errors = _name_errors(prog, opts)
+    scopes, errors = _scoped(prog, opts)
     if errors:
         raise ProcErrors(errors)
-    return prog
+    return prog, scopes
 
 
 def _inside(span: SourceSpan, outer: SourceSpan) -> bool:
@@ -104,12 +110,13 @@ def _inside(span: SourceSpan, outer: SourceSpan) -> bool:
         and (span.line, span.column) < (outer.end_line, outer.end_column)
 
 
-def _static_errors(prog: Program, opts: Options, known: list[ProcError]) -> list[ProcError]:
+def _static_errors(prog: Program, scopes: Scopes, opts: Options, known: list[ProcError]
+                   ) -> list[ProcError]:
     """The errors of evaluating in check mode, except those inside a top-level statement that
     already has a name error (they are the same problem seen again)."""
     found: list[ProcError] = []
     try:
-        evaluate(prog, dataclasses.replace(opts, check_only=True))
+        evaluate(prog, dataclasses.replace(opts, check_only=True), scopes)
     except ProcErrors as err:
         found = list(err.errors)
     except ProcError as err:
@@ -156,8 +163,8 @@ def _diagnostics(source: str | Program, opts: Options) -> tuple[Program | None,
             return None, _unique(list(err.errors) + warnings)
         except ProcError as err:
             return None, _unique([err, *warnings])
-        errors = _name_errors(prog, opts)
-        errors += _static_errors(prog, opts, errors)
+        scopes, errors = _scoped(prog, opts)
+        errors += _static_errors(prog, scopes, opts, errors)
     return prog, _unique(errors + warnings)
 
 
@@ -189,15 +196,16 @@ def build(source: str | Program, options: Options | None = None, **kw: Any) -> i
     ``seed=3``, ``max_modules=...``) are the Options."""
     opts = _options(options, kw)
     with collect_warnings() as found:
-        scene = evaluate(_named(source, opts), opts)
+        prog, scopes = _named(source, opts)
+        scene = evaluate(prog, opts, scopes)
     return dataclasses.replace(scene, warnings=tuple(sorted(found, key=sort_key)))
 
 
 def evaluator(source: str | Program, options: Options | None = None, **kw: Any) -> Evaluator:
     """An evaluator that has built the scene, for tools that need the per-object extras."""
     opts = _options(options, kw)
-    prog = _named(source, opts)
-    ev = Evaluator(prog, opts)
+    prog, scopes = _named(source, opts)
+    ev = Evaluator(prog, opts, scopes)
     ev.scene = ev.run()  # type: ignore[attr-defined]
     return ev
 

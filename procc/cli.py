@@ -13,7 +13,7 @@ from typing import Any, Sequence
 import numpy as np
 
 from procc import api, formats, progress
-from procc.compiler.evaluate import Options
+from procc.settings import Options
 from procc.errors import ProcError, SourceSpan, format_error
 from procc.limits import LIMITS
 
@@ -288,7 +288,7 @@ def cmd_eval(args: argparse.Namespace, sources: dict[str, str] | None = None) ->
     if sources is not None:
         sources["<eval>"] = args.expr
     expr = parse_expression(args.expr, "<eval>")
-    from procc.compiler.scope import derive_rng
+    from procc.settings import derive_rng
     v = evaluate_const(expr, Resolver(), derive_rng(args.seed, "<eval>"))
     print(format_value(v))
     return 0

@@ -15,7 +15,7 @@ import numpy as np
 
 from procc import api
 from procc.compiler import ir
-from procc.compiler.evaluate import Options
+from procc.settings import Options
 from procc.errors import ProcError
 
 

@@ -11,7 +11,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import procc
-from procc.compiler.evaluate import Options
+from procc.settings import Options
 from procc.dsl import parser as P
 from procc.errors import ProcError
 

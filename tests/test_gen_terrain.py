@@ -16,7 +16,8 @@ from PIL import Image
 import procc
 from conftest import run_procc
 from procc.compiler import ir
-from procc.compiler.evaluate import Options, evaluate
+from procc.compiler.evaluate import evaluate
+from procc.settings import Options
 from procc.compiler.expr import Resolver, evaluate_const
 from procc.dsl.transform import parse_expression
 from procc.errors import CheckError, EvalError, LimitExceeded, ProcErrors

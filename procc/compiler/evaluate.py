@@ -20,38 +20,11 @@ from procc.compiler.generators import LazyTable
 from procc.compiler.expr import CallValue, Symbol, Value, describe, did_you_mean
 from procc.compiler.props import Props, as_float, as_vec
 from procc.compiler.scope import (ChainResolver, DeclInstance, DeclRef, ModuleScope,
-                                  apply_overrides, block_names, decl_rng, derive_rng, eval_in,
-                                  iteration_name, lazy_rng)
+                                  apply_overrides, block_names, eval_in, iteration_name)
 from procc.dsl import ast
 from procc.dsl.imports import Program
-from procc.limits import LIMIT
+from procc.settings import Options, decl_rng, derive_rng, lazy_rng
 from procc.errors import EvalError, LimitExceeded, ProcError, ProcErrors, SourceSpan
-
-
-@dataclass
-class Options:
-    """Everything besides the source that changes the output."""
-
-    seed: int = 0
-    defines: dict[str, Value] = field(default_factory=dict)
-    search: list[str] = field(default_factory=list)
-    # the limits (procc/limits.py is the table: defaults, what each counts, its flag)
-    max_modules: int = LIMIT["modules"]
-    max_repeat: int = LIMIT["repeat"]
-    max_particles: int = LIMIT["particles"]
-    max_steps: int = LIMIT["steps"]
-    max_work: int = LIMIT["work"]
-    max_cells: int = LIMIT["cells"]
-    max_triangles: int = LIMIT["triangles"]
-    max_image: int = LIMIT["image"]
-    max_nesting: int = LIMIT["nesting"]
-    max_source: int = LIMIT["source"]
-    max_imports: int = LIMIT["imports"]
-    size: tuple[int, int] | None = None
-    quality: int | None = None
-    progress: bool = False
-    # check mode: evaluate and validate everything, run no generator kernel, collect errors
-    check_only: bool = False
 
 
 @dataclass
@@ -99,6 +72,15 @@ class GenContext:
     def material(self, value: Value, span: SourceSpan) -> str:
         return self.ev.material_name(value, span)
 
+    def stream(self, *names: str) -> np.random.Generator:
+        """A stream of this declaration's own, apart from ``rng`` (``ctx.stream("box")``)."""
+        return derive_rng(self.ev.options.seed, self.inst.ref.qualified, *names)
+
+    def fresh_rng(self) -> np.random.Generator:
+        """A new generator in the state ``rng`` started in (its `seed N` included)."""
+        member = self.props.int("seed") if self.props.has("seed") else None
+        return decl_rng(self.ev.options.seed, self.inst.ref.qualified, member)
+
     @property
     def checking(self) -> bool:
         """Check mode: read and validate every property, then return :meth:`stand_in`."""
@@ -122,12 +104,15 @@ PRIMITIVES = ("sphere", "box", "cylinder", "cone", "torus", "plane", "mesh")
 class Evaluator:
     """Builds one ir.Scene from a loaded Program."""
 
-    def __init__(self, program: Program, options: Options) -> None:
+    def __init__(self, program: Program, options: Options,
+                 scopes: dict[str, ModuleScope] | None = None) -> None:
         self.program = program
         self.options = options
-        self.scopes: dict[str, ModuleScope] = {}
-        self.main = ModuleScope(program, program.main, self.scopes, options.seed)
-        self.scopes[program.main] = self.main
+        self.scopes: dict[str, ModuleScope] = {} if scopes is None else scopes
+        if program.main not in self.scopes:
+            self.scopes[program.main] = ModuleScope(program, program.main, self.scopes,
+                                                    options.seed)
+        self.main = self.scopes[program.main]
         self.materials: dict[str, ir.Material] = {}
         self.declarations: dict[str, ir.Placed] = {}
         self.built: dict[str, Built] = {}
@@ -634,10 +619,12 @@ def build_material(ref: DeclRef, name: str, seed: int) -> ir.Material:
     return ir.Material(name, color=color, origin=ref.decl.span, **kwargs)
 
 
-def evaluate(program: Program, options: Options) -> ir.Scene:
-    """Build the scene of a loaded program."""
+def evaluate(program: Program, options: Options,
+             scopes: dict[str, ModuleScope] | None = None) -> ir.Scene:
+    """Build the scene of a loaded program (``scopes``: its modules' scopes, when the checker
+    has built them already)."""
     try:
-        return Evaluator(program, options).run()
+        return Evaluator(program, options, scopes).run()
     except RecursionError:
         raise LimitExceeded("the scene is nested too deeply to evaluate") from None
 

@@ -42,7 +42,7 @@ from procc.compiler.kernels import escape as E
 from procc.compiler.kernels import ifs as K
 from procc.compiler.kernels import terrain as T
 from procc.compiler.props import Props, as_float, as_vec
-from procc.compiler.scope import ChainResolver, DeclInstance, DeclRef, derive_rng, eval_in
+from procc.compiler.scope import ChainResolver, DeclInstance, DeclRef, eval_in
 from procc.dsl import ast
 from procc.errors import EvalError, LimitExceeded, SourceSpan, warn
 
@@ -541,7 +541,7 @@ def build_ifs(ctx: GenContext) -> Built:
     if cells is not None:
         dim, sizes = cells[0], list(cells[1])
     else:
-        box_rng = derive_rng(ctx.options.seed, ctx.inst.ref.qualified, "box_dimension")
+        box_rng = ctx.stream("box_dimension")
         dim, sizes = _box_dimension(ms, box_rng, points)
     stats = {"name": ctx.name, "kind": "ifs", "method": method, "maps": int(len(ms.maps)),
              "similarity_dimension": K.similarity_dimension(ms.maps), "box_dimension": dim,

@@ -611,9 +611,7 @@ def _scaled(res: T.TurtleResult, s: float) -> T.TurtleResult:
 
 
 def _fresh_rng(ctx: GenContext) -> np.random.Generator:
-    from procc.compiler.scope import decl_rng      # the build's stream, `seed N` included
-    member = ctx.props.int("seed") if ctx.props.has("seed") else None
-    return decl_rng(ctx.options.seed, ctx.inst.ref.qualified, member)
+    return ctx.fresh_rng()
 
 
 @generator("surface")

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import hashlib
 from dataclasses import dataclass
 from typing import Any
 
@@ -12,41 +11,7 @@ from procc.dsl import ast
 from procc.dsl.imports import Program, module_name
 from procc.compiler.expr import Ctx, ExprCompiler, Resolver, Value, component, did_you_mean
 from procc.errors import CheckError, EvalError, SourceSpan
-
-
-def derive_rng(seed: int, *names: str) -> np.random.Generator:
-    """A generator from the file seed and structural names (never a file's path, line or
-    column): adding an unrelated object never changes another object's random stream."""
-    h = hashlib.sha256(("\x1f".join([str(seed), *names])).encode()).digest()
-    return np.random.default_rng(int.from_bytes(h[:16], "little"))
-
-
-class LazyRng:
-    """A ``derive_rng`` stream made on its first draw: most statements never draw, and making
-    a generator costs far more than naming one."""
-
-    __slots__ = ("_key", "_rng")
-
-    def __init__(self, seed: int, *names: str) -> None:
-        self._key = (seed, names)
-        self._rng: np.random.Generator | None = None
-
-    def __getattr__(self, attr: str) -> Any:
-        if self._rng is None:
-            self._rng = derive_rng(self._key[0], *self._key[1])
-        return getattr(self._rng, attr)
-
-
-def lazy_rng(seed: int, *names: str) -> np.random.Generator:
-    """``derive_rng(seed, *names)``, made only when something draws from it."""
-    return LazyRng(seed, *names)  # type: ignore[return-value]
-
-
-def decl_rng(seed: int, qualified: str, member: int | None = None) -> np.random.Generator:
-    """The stream of a declaration, named by its qualified name (``tree``, ``plants.bush``);
-    ``member`` is its ``seed N`` property, which picks another member of the family."""
-    return derive_rng(seed, qualified) if member is None else \
-        derive_rng(seed, qualified, str(member))
+from procc.settings import derive_rng
 
 
 def shape_target(shape: ast.Shape) -> str:

@@ -250,9 +250,17 @@ def write_bytes(path: str, data: bytes) -> None:
             f.write(data)
 
 
+def pov_assets(scene: ir.Scene) -> dict[str, bytes]:
+    """The files a .pov of ``scene`` refers to (see backends.pov.pov_assets)."""
+    pov = formats.FORMATS["pov"].assets
+    assert pov is not None
+    return pov(scene)
+
+
 def write_assets(scene: ir.Scene, folder: str) -> list[str]:
+    """Write the files a .pov of ``scene`` refers to into ``folder``; their paths."""
     out = []
-    for name, data in scene.assets.items():
+    for name, data in pov_assets(scene).items():
         p = os.path.join(folder, name)
         write_bytes(p, data)
         out.append(p)
@@ -267,7 +275,7 @@ def write(scene: ir.Scene, out: str, **kw: Any) -> list[str]:
         return [out]
     data = emit(scene, fmt, **kw)
     written = write_assets(scene, os.path.dirname(os.path.abspath(out))) \
-        if formats.FORMATS[fmt].assets else []
+        if formats.FORMATS[fmt].assets is not None else []
     write_bytes(out, data)
     return [out, *written]
 
@@ -288,7 +296,7 @@ def render(scene: ir.Scene, png: str, *, renderer: str = "povray", size: tuple[i
         return
     # A still alone: textures and densities are needed beside the temporary scene (POV-Ray
     # reads files from its own folder only) and are removed again unless they were there.
-    fresh = [n for n in scene.assets if not os.path.exists(os.path.join(folder, n))]
+    fresh = [n for n in pov_assets(scene) if not os.path.exists(os.path.join(folder, n))]
     if renderer == "povray":
         write_assets(scene, folder)
     try:

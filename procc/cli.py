@@ -89,7 +89,8 @@ def build_parser(command: str | None) -> argparse.ArgumentParser:
         out = p.add_argument_group("rendering")
         out.add_argument("--renderer", choices=("povray", "openscad"), default="povray",
                          help="renderer for .png outputs")
-        out.add_argument("--size", metavar="WxH", help="image size of rendered stills, e.g. 320x240")
+        out.add_argument("--size", metavar="WxH",
+                         help="image size of rendered stills, e.g. 320x240")
         out.add_argument("--quality", type=int, help="POV-Ray quality 0..11")
         out.add_argument("--scad-mode", choices=("auto", "csg", "mesh"), default="auto",
                          help="OpenSCAD output: readable CSG, one polyhedron, or chosen by size")

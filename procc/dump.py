@@ -45,7 +45,7 @@ def dump(path: str, stage: str, opts: Options, obj: str | None = None,
             raise ProcError(f"--stage {stage} needs --object NAME (one of: {', '.join(names)})")
         obj = names[0]
     if obj not in ev.built:
-        from procc.compiler.expr import did_you_mean
+        from procc.errors import did_you_mean
         raise ProcError(f"no generator named '{obj}' is placed in the scene",
                         hint=did_you_mean(obj, names) or f"placed: {', '.join(names) or 'none'}")
     extra = ev.built[obj].extra

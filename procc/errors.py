@@ -167,3 +167,13 @@ def format_error(err: ProcError, sources: dict[str, str]) -> str:
     """Format an error (or every error of a ProcErrors) for the terminal."""
     errors = err.errors if isinstance(err, ProcErrors) else [err]
     return "\n".join(format_one(e, sources) for e in errors)
+
+
+# ---- hints ------------------------------------------------------------------------------------
+
+
+def did_you_mean(name: str, candidates: list[str]) -> str | None:
+    """``did you mean 'X'?`` for the candidate closest to ``name``, or None if none is close."""
+    import difflib
+    close = difflib.get_close_matches(name, candidates, n=1, cutoff=0.6)
+    return f"did you mean '{close[0]}'?" if close else None

@@ -15,6 +15,11 @@ def _pov(scene: ir.Scene, **kw: Any) -> bytes:
     return emit_pov(scene).encode("utf-8")
 
 
+def _pov_assets(scene: ir.Scene) -> dict[str, bytes]:
+    from procc.backends.pov import pov_assets
+    return pov_assets(scene)
+
+
 def _scad(scene: ir.Scene, **kw: Any) -> bytes:
     from procc.backends.scad import emit_scad
     return emit_scad(scene, mode=kw.get("scad_mode", "auto")).encode("utf-8")
@@ -35,18 +40,18 @@ def _mesh(fmt: str) -> Callable[..., bytes]:
 @dataclass(frozen=True)
 class Format:
     """One output format: ``emit(scene, **options)`` gives its bytes (None for a rendered
-    still, which a renderer writes); ``assets``: the files the scene refers to (textures,
-    densities) are written beside it."""
+    still, which a renderer writes); ``assets(scene)`` the files the output refers to
+    (image maps, density files) by name, written beside it."""
 
     ext: str
     what: str
     emit: Callable[..., bytes] | None
     mesh: bool = False
-    assets: bool = False
+    assets: Callable[[ir.Scene], dict[str, bytes]] | None = None
 
 
 FORMATS: dict[str, Format] = {f.ext: f for f in (
-    Format("pov", "POV-Ray scene", _pov, assets=True),
+    Format("pov", "POV-Ray scene", _pov, assets=_pov_assets),
     Format("png", "rendered still (POV-Ray, or OpenSCAD with --renderer openscad)", None),
     Format("scad", "OpenSCAD model", _scad),
     Format("svg", "2D drawing of an L-system or IFS", _svg),

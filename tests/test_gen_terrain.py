@@ -14,6 +14,7 @@ import pytest
 from PIL import Image
 
 import procc
+from procc.backends.pov import pov_assets
 from conftest import run_procc
 from procc.compiler import ir
 from procc.compiler.evaluate import evaluate
@@ -263,7 +264,8 @@ def test_cloud_is_a_medium_with_a_df3_density(tmp_path: Path) -> None:
     d = medium.density
     assert d.shape == (24, 10, 24) and d.max() == 1.0 and d.min() == 0.0
     assert np.all(d[[0, -1]][:, [0, -1]][:, :, [0, -1]] == 0)   # faded out at the corners
-    data = scene.assets[medium.asset]
+    assert medium.asset not in scene.assets         # the POV backend encodes the density
+    data = pov_assets(scene)[medium.asset]
     assert struct.unpack(">HHH", data[:6]) == (24, 10, 24) and len(data) == 6 + d.size
     pov = procc.emit(scene, "pov").decode()
     assert f'density_file df3 "{medium.asset}"' in pov

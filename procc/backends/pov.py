@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 import struct
 from dataclasses import dataclass, field
-from typing import Callable
+from typing import Callable, Iterator
 
 import numpy as np
 
@@ -117,6 +117,27 @@ def _put(out: np.ndarray, mask: np.ndarray, template: str, values: np.ndarray) -
 def pov_transform(m: np.ndarray) -> str:
     """The SDL modifier for one IR matrix (shape (4, 4)); ``""`` for the identity."""
     return str(_transforms(np.asarray(m, dtype=float)[None])[0])
+
+
+def _placed_shapes(scene: ir.Scene) -> Iterator[ir.Placed]:
+    """Every Placed of the scene: its objects and declarations, through groups and CSG."""
+    todo = list(scene.objects) + list(scene.declarations.values())
+    while todo:
+        p = todo.pop()
+        yield p
+        if isinstance(p.shape, (ir.Group, ir.Csg)):
+            todo.extend(p.shape.children)
+
+
+def pov_assets(scene: ir.Scene) -> dict[str, bytes]:
+    """The files a .pov of ``scene`` refers to, by name: the compiler's (image maps) and the
+    density file of every medium, encoded here from the medium's density grid."""
+    out = dict(scene.assets)
+    for p in _placed_shapes(scene):
+        s = p.shape
+        if isinstance(s, ir.Medium) and s.asset is not None and s.asset not in out:
+            out[s.asset] = df3_bytes(s.density)
+    return out
 
 
 def df3_bytes(density: np.ndarray) -> bytes:

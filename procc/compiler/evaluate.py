@@ -8,6 +8,7 @@ in the scene and instanced wherever it is placed.
 from __future__ import annotations
 
 import itertools
+import re
 import math
 import os
 from dataclasses import dataclass, field
@@ -17,14 +18,14 @@ import numpy as np
 
 from procc.compiler import ir
 from procc.compiler.generators import LazyTable
-from procc.compiler.expr import CallValue, Symbol, Value, describe, did_you_mean
+from procc.compiler.expr import CallValue, Symbol, Value, describe
 from procc.compiler.props import Props, as_float, as_vec
 from procc.compiler.scope import (ChainResolver, DeclInstance, DeclRef, ModuleScope,
                                   apply_overrides, block_names, eval_in, iteration_name)
 from procc.dsl import ast
 from procc.dsl.imports import Program
 from procc.settings import Options, decl_rng, derive_rng, lazy_rng
-from procc.errors import EvalError, LimitExceeded, ProcError, ProcErrors, SourceSpan
+from procc.errors import EvalError, LimitExceeded, ProcError, ProcErrors, SourceSpan, did_you_mean
 
 
 @dataclass
@@ -72,6 +73,18 @@ class GenContext:
     def material(self, value: Value, span: SourceSpan) -> str:
         return self.ev.material_name(value, span)
 
+    def new_asset(self, suffix: str) -> str:
+        """A file name for one of this object's assets (``tree_texture.png``, ``fog.df3``): the
+        object's name made safe for a file, plus ``suffix``, numbered when already taken.
+        Encoding a medium's density is the POV backend's work: the IR keeps the array."""
+        stem = re.sub(r"[^A-Za-z0-9_]+", "_", self.name).strip("_") or "object"
+        taken = self.ev.asset_names
+        name, n = stem + suffix, 2
+        while name in taken:
+            name, n = f"{stem}_{n}{suffix}", n + 1
+        taken.add(name)
+        return name
+
     def stream(self, *names: str) -> np.random.Generator:
         """A stream of this declaration's own, apart from ``rng`` (``ctx.stream("box")``)."""
         return derive_rng(self.ev.options.seed, self.inst.ref.qualified, *names)
@@ -117,7 +130,8 @@ class Evaluator:
         self.declarations: dict[str, ir.Placed] = {}
         self.built: dict[str, Built] = {}
         self.building: set[str] = set()
-        self.assets: dict[str, bytes] = {}
+        self.assets: dict[str, bytes] = {}          # files the compiler made (image maps)
+        self.asset_names: set[str] = set()          # every asset name handed out
         self.repeat_count = 0
         self._here: tuple[str, ...] = ("unplaced",)   # the statement a shape function serves
 

@@ -7,7 +7,6 @@ generator.  Numbers are floats or float64 arrays; vectors are arrays of shape (k
 
 from __future__ import annotations
 
-import difflib
 import math
 from dataclasses import dataclass, field
 from typing import Any, Callable, Mapping
@@ -16,7 +15,7 @@ import numpy as np
 
 from procc.compiler.generators import LazySet, LazyTable
 from procc.dsl import ast
-from procc.errors import EvalError, SourceSpan
+from procc.errors import EvalError, SourceSpan, did_you_mean
 
 Value = Any
 Compiled = Callable[["Ctx"], Value]
@@ -58,11 +57,6 @@ class Resolver:
 
     def visible_names(self) -> list[str]:  # pragma: no cover
         return []
-
-
-def did_you_mean(name: str, candidates: list[str]) -> str | None:
-    close = difflib.get_close_matches(name, candidates, n=1, cutoff=0.6)
-    return f"did you mean '{close[0]}'?" if close else None
 
 
 # ---- numeric helpers ---------------------------------------------------------------------------

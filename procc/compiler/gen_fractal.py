@@ -36,15 +36,15 @@ import numpy as np
 from procc.compiler import ir
 from procc.compiler.evaluate import (SHAPE_FUNCS, Built, Evaluator, GenContext, generator,
                                      make_primitive, transform_of)
-from procc.compiler.expr import CallValue, Symbol, Value, describe, did_you_mean
-from procc.compiler.gen_terrain import asset_name, quantise
+from procc.compiler.expr import CallValue, Symbol, Value, describe
+from procc.compiler.gen_terrain import quantise
 from procc.compiler.kernels import escape as E
 from procc.compiler.kernels import ifs as K
 from procc.compiler.kernels import terrain as T
 from procc.compiler.props import Props, as_float, as_vec
 from procc.compiler.scope import ChainResolver, DeclInstance, DeclRef, eval_in
 from procc.dsl import ast
-from procc.errors import EvalError, LimitExceeded, SourceSpan, warn
+from procc.errors import EvalError, LimitExceeded, SourceSpan, did_you_mean, warn
 
 _TRANSFORM_KEYS = ("scale", "rotate", "translate", "at", "matrix")
 _BASE_SYMBOLS = ("segment", "triangle", "tetrahedron", "point")
@@ -671,7 +671,7 @@ def build_escape(ctx: GenContext) -> Built:
     else:
         values = E.mandelbrot(center, width, (w, h), iters, power=power, smooth=smooth)
     rgb = E.apply_palette(values, palette, cycles=cycles, log_scale=True)
-    asset = asset_name(ctx.name, "_texture.png")
+    asset = ctx.new_asset("_texture.png")
     ctx.ev.assets[asset] = png_bytes(rgb)
     mat = ir.Material(f"{ctx.name}.texture", image=asset, diffuse=0.65, emission=0.35,
                       origin=ctx.decl.span)

@@ -15,13 +15,13 @@ import numpy as np
 
 from procc.compiler import ir
 from procc.compiler.evaluate import Built, GenContext, generator
-from procc.compiler.expr import Ctx, ExprCompiler, Symbol, Value, did_you_mean
+from procc.compiler.expr import Ctx, ExprCompiler, Symbol, Value
 from procc.compiler.kernels import lsystem as K
 from procc.compiler.kernels import turtle as T
 from procc.compiler.props import Props, as_float, as_vec
 from procc.compiler.scope import ChainResolver, DeclRef, eval_in
 from procc.dsl import ast
-from procc.errors import EvalError, LimitExceeded, SourceSpan, warn
+from procc.errors import EvalError, LimitExceeded, SourceSpan, did_you_mean, warn
 from procc import progress
 
 _TURTLE_OPS = {

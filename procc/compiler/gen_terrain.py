@@ -31,7 +31,6 @@ from __future__ import annotations
 
 import functools
 import math
-import re
 from dataclasses import dataclass, field
 from typing import Any, Callable
 
@@ -399,11 +398,6 @@ def sample_field(p: Props, item: ast.Item, rng: np.random.Generator, env: dict[s
 
 
 # ---- shared helpers ---------------------------------------------------------------------------
-
-
-def asset_name(name: str, suffix: str) -> str:
-    """A file name for an object's asset: the name sanitised, plus ``suffix`` (e.g. ".df3")."""
-    return (re.sub(r"[^A-Za-z0-9_]+", "_", name).strip("_") or "object") + suffix
 
 
 def _noise_seed(rng: np.random.Generator) -> int:
@@ -776,7 +770,7 @@ def build_terrain(ctx: GenContext) -> Built:
         parts.append(ir.Placed(box, ir.translate((0.0, (water_y + bottom) / 2, 0.0)),
                                material=water_material(ctx, p, water_it, ctx.name)))
     if p.boolean("export", False):
-        ctx.ev.assets[asset_name(ctx.name, "_height.png")] = T.export_png16(h)
+        ctx.ev.assets[ctx.new_asset("_height.png")] = T.export_png16(h)
     sampler = TerrainSampler(h * size[1], slope_deg, tuple(float(s) for s in size), water_y)
     stats: dict[str, Any] = {
         "name": ctx.name, "kind": "terrain", "method": method, "resolution": n,
@@ -928,9 +922,7 @@ def build_cloud(ctx: GenContext) -> Built:
         raise EvalError("colour components must be between 0 and 1", p.item("color").span)
     # About four mean free paths across the cloud's smallest side at full density.
     sigma = 4.0 / float(size.min())
-    asset = asset_name(ctx.name, ".df3")
-    from procc.backends.pov import df3_bytes
-    ctx.ev.assets[asset] = df3_bytes(d)
+    asset = ctx.new_asset(".df3")
     medium = ir.Medium(tuple(float(s) for s in size), d, scattering=tuple(color * sigma),
                        absorption=tuple((1.0 - color) * sigma * 0.5 + 0.01 * sigma), asset=asset)
     # (a grey `color` scatters less and absorbs the rest: storm clouds)
@@ -980,5 +972,5 @@ def build_rock(ctx: GenContext) -> Built:
 
 __all__ = ["TerrainSampler", "NoiseSpec", "noise_function", "implicit_coordinates",
            "sample_field", "build_terrain", "build_planet", "build_cloud", "build_rock",
-           "asset_name", "vertex_normals", "mesh_volume", "is_closed", "band_colors",
+           "vertex_normals", "mesh_volume", "is_closed", "band_colors",
            "read_bands", "water_material", "NAMED_COLORS"]

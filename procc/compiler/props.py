@@ -179,7 +179,7 @@ def check_range(v: float, span: SourceSpan, what: str, lo: float | None, hi: flo
 def as_choice(v: Value, span: SourceSpan, what: str, choices: list[str]) -> str:
     name = v.name if isinstance(v, Symbol) else v if isinstance(v, str) else None
     if name is None or name not in choices:
-        from procc.compiler.expr import did_you_mean
+        from procc.errors import did_you_mean
         shown = name if name is not None else describe(v)
         raise EvalError(f"unknown {what} '{shown}'", span,
                         hint=did_you_mean(str(shown), choices) or

@@ -9,8 +9,8 @@ import numpy as np
 
 from procc.dsl import ast
 from procc.dsl.imports import Program, module_name
-from procc.compiler.expr import Ctx, ExprCompiler, Resolver, Value, component, did_you_mean
-from procc.errors import CheckError, EvalError, SourceSpan
+from procc.compiler.expr import Ctx, ExprCompiler, Resolver, Value, component
+from procc.errors import CheckError, EvalError, SourceSpan, did_you_mean
 from procc.settings import derive_rng
 
 
@@ -82,7 +82,6 @@ class DeclRef:
         bound: dict[str, Value] = dict(zip(names, args))
         for k, v in kwargs.items():
             if k not in names:
-                from procc.compiler.expr import did_you_mean
                 raise EvalError(f"'{self.decl.name}' has no parameter '{k}'", span,
                                 hint=did_you_mean(k, names) or
                                 (f"its parameters are {', '.join(names)}" if names else
@@ -232,7 +231,6 @@ class ModuleScope(Resolver):
         try:
             return self.lookup(name, span)
         except KeyError:
-            from procc.compiler.expr import did_you_mean
             raise EvalError(f"module '{ns}' has no member '{'.'.join(name)}'", span,
                             hint=did_you_mean(name[0], self.visible_names())) from None
 

@@ -62,7 +62,7 @@ def resolve(spec: str, importer: str, search: list[str], span: ast.SourceSpan) -
     base = spec[:-5] if spec.endswith(".proc") else spec
     if read_stdlib(base) is not None:
         return STDLIB_PREFIX + base + ".proc"
-    from procc.compiler.expr import did_you_mean
+    from procc.errors import did_you_mean
     raise ProcImportError(f"cannot find the module \"{spec}\"", span,
                           hint=did_you_mean(base, stdlib_names())
                           or f"searched the file's folder, -L folders, PROCC_PATH and the stdlib "

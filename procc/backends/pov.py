@@ -389,19 +389,9 @@ def emit_cone_batch(s: ir.ConeBatch, ctx: _Ctx, material: str | None) -> _Body |
     segments merge into one cone or cylinder, a cone whose radii differ by less than that
     becomes a cylinder, and a joint is written only where a bend would leave a visible notch
     (see :func:`_cone_plan`)."""
-    a = np.asarray(s.starts, dtype=float)
-    b = np.asarray(s.ends, dtype=float)
-    r0 = np.asarray(s.r_start, dtype=float).reshape(-1)
-    r1 = np.asarray(s.r_end, dtype=float).reshape(-1)
-    n = len(r0)
-    if n == 0:
+    a, b, r0, r1, mi = s.checked()
+    if len(a) == 0:
         return None
-    mi = _check_batch(n, s.material_index, s.materials, starts=(a, (n, 3)), ends=(b, (n, 3)),
-                      r_end=(r1, (n,)))
-    if not (np.all(np.isfinite(r0)) and np.all(np.isfinite(r1))):
-        raise ValueError("cannot write non-finite radii")
-    if np.any(r0 < 0) or np.any(r1 < 0):
-        raise ValueError("segment radii must be >= 0")
     keep = np.flatnonzero(_drawn_segments(a, b, r0, r1))
     if keep.size == 0:
         return None

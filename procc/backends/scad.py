@@ -262,16 +262,12 @@ def emit_sphere_batch(s: ir.SphereBatch, ctx: _Ctx) -> list[str]:
 
 
 def emit_cone_batch(s: ir.ConeBatch, ctx: _Ctx) -> list[str]:
-    a = np.asarray(s.starts, dtype=float).reshape(-1, 3)
-    b = np.asarray(s.ends, dtype=float).reshape(-1, 3)
-    r0 = np.asarray(s.r_start, dtype=float).reshape(-1)
-    r1 = np.asarray(s.r_end, dtype=float).reshape(-1)
+    try:
+        a, b, r0, r1, mi = s.checked()
+    except ValueError as exc:
+        raise BackendError(str(exc)) from None
     n = len(a)
-    if not (len(b) == len(r0) == len(r1) == n):
-        raise BackendError("a cone batch's starts, ends and radii differ in length")
-    if np.any(r0 < 0) or np.any(r1 < 0):
-        raise BackendError("cone batch radii must be >= 0")
-    cols = np.array(_batch_colors(ctx, n, s.material_index, s.materials), dtype=object)
+    cols = np.array(_batch_colors(ctx, n, mi, s.materials), dtype=object)
     length = np.linalg.norm(b - a, axis=1)
     keep = (length > 0) & ((r0 > 0) | (r1 > 0))
     frames = mf.segment_frames(b[keep] - a[keep]) if np.any(keep) else np.zeros((0, 3, 3))

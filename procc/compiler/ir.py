@@ -159,6 +159,27 @@ class ConeBatch:
     materials: tuple[str | None, ...] = (None,)
     joints: bool = True                  # add a sphere at each start so bends look continuous
 
+    def checked(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """The arrays as float64 starts (N, 3), ends (N, 3), radii (N,) (N,) and int64
+        material indices (N,), checked for every backend: matching lengths, finite numbers,
+        radii >= 0, indices into ``materials``.  Raises ValueError."""
+        a = np.asarray(self.starts, dtype=float).reshape(-1, 3)
+        b = np.asarray(self.ends, dtype=float).reshape(-1, 3)
+        r0 = np.asarray(self.r_start, dtype=float).reshape(-1)
+        r1 = np.asarray(self.r_end, dtype=float).reshape(-1)
+        mi = np.asarray(self.material_index, dtype=np.int64).reshape(-1)
+        n = len(a)
+        if not (len(b) == len(r0) == len(r1) == len(mi) == n):
+            raise ValueError(f"a cone batch has {n} starts, {len(b)} ends, {len(r0)} start "
+                             f"radii, {len(r1)} end radii and {len(mi)} material indices")
+        if not all(np.all(np.isfinite(x)) for x in (a, b, r0, r1)):
+            raise ValueError("a cone batch contains non-finite numbers")
+        if np.any(r0 < 0) or np.any(r1 < 0):
+            raise ValueError("cone batch radii must be >= 0")
+        if n and (mi.min() < 0 or mi.max() >= len(self.materials)):
+            raise ValueError(f"material_index must lie in 0..{len(self.materials) - 1}")
+        return a, b, r0, r1, mi
+
 
 @dataclass(frozen=True, slots=True)
 class Csg:

@@ -595,3 +595,26 @@ def test_a_segment_shorter_than_the_rounding_grid_is_not_written_degenerate() ->
     text = emit_pov(scene(ir.Placed(batch)))
     rows = re.findall(r"cylinder\{<([^>]*)>,<([^>]*)>", text)
     assert rows and all(p != q for p, q in rows)
+
+
+@pytest.mark.parametrize(("change", "message"), [
+    ({"r_start": np.array([0.1, -0.1])}, "radii must be >= 0"),
+    ({"ends": np.zeros((3, 3))}, "2 starts, 3 ends"),
+    ({"starts": np.array([[0, 0, 0], [np.nan, 0, 0]])}, "non-finite"),
+    ({"material_index": np.array([0, 1], dtype=np.int32)}, "material_index must lie in 0..0"),
+])
+def test_every_backend_refuses_a_bad_cone_batch_alike(change: dict, message: str) -> None:
+    """The checks live on ir.ConeBatch.checked: the POV and OpenSCAD backends say the same."""
+    from procc.backends.scad import emit_scad
+    from procc.errors import BackendError
+    base = dict(starts=np.zeros((2, 3)), ends=np.array([[0, 1, 0], [0, 2, 0]], dtype=float),
+                r_start=np.array([0.1, 0.1]), r_end=np.array([0.05, 0.05]),
+                material_index=np.zeros(2, dtype=np.int32))
+    batch = ir.ConeBatch(**{**base, **change})
+    with pytest.raises(ValueError, match=message):
+        batch.checked()
+    scene = ir.Scene(objects=(ir.Placed(batch),))
+    with pytest.raises((ValueError, BackendError), match=message):
+        emit_pov(scene)
+    with pytest.raises(BackendError, match=message):
+        emit_scad(scene, mode="csg")

@@ -16,9 +16,10 @@ import dataclasses
 import os
 import tempfile
 from pathlib import Path
-from typing import Any, Iterator
+from typing import Any
 
 from procc import formats
+from procc.files import atomic_path, write_bytes  # noqa: F401  (atomic_path: public)
 from procc.compiler import ir
 from procc.compiler.check import check_module
 from procc.compiler.evaluate import Evaluator, evaluate
@@ -219,35 +220,6 @@ def emit(scene: ir.Scene, fmt: str, **kw: Any) -> bytes:
                            f"'.{fmt}'", hint="a .png is rendered: use procc.render" if f else
                            f"use one of: {formats.listing(', ')}")
     return f.emit(scene, **kw)
-
-
-@contextlib.contextmanager
-def atomic_path(path: str) -> Iterator[str]:
-    """A temporary path in the same folder, renamed to ``path`` only if the block succeeds."""
-    folder = os.path.dirname(os.path.abspath(path))
-    try:
-        os.makedirs(folder, exist_ok=True)
-    except OSError as err:
-        raise BackendError(f"cannot create the folder {folder}: {err.strerror}") from None
-    stem, ext = os.path.splitext(os.path.basename(path))
-    fd, tmp = tempfile.mkstemp(prefix=f".{stem}.", suffix=f".tmp{ext}", dir=folder)
-    os.close(fd)
-    mask = os.umask(0)
-    os.umask(mask)
-    os.chmod(tmp, 0o666 & ~mask)
-    try:
-        yield tmp
-        os.replace(tmp, path)
-    except BaseException:
-        with contextlib.suppress(OSError):
-            os.unlink(tmp)
-        raise
-
-
-def write_bytes(path: str, data: bytes) -> None:
-    with atomic_path(path) as tmp:
-        with open(tmp, "wb") as f:
-            f.write(data)
 
 
 def pov_assets(scene: ir.Scene) -> dict[str, bytes]:

@@ -9,13 +9,13 @@ import selectors
 import shutil
 import signal
 import subprocess
-import tempfile
 import time
 from collections import deque
 from typing import Callable
 
 from procc.compiler import ir
 from procc.errors import RenderError, SourceSpan
+from procc.files import atomic_path
 from procc.progress import Progress
 
 POV_INCLUDE = "/usr/share/povray-3.7/include"
@@ -139,28 +139,11 @@ def _stop(proc: subprocess.Popen[bytes]) -> None:
             continue
 
 
-def _temp_png(png_path: str) -> str:
-    """A fresh temporary ``.png`` in the folder of ``png_path`` (so the rename is atomic)."""
-    folder = os.path.dirname(os.path.abspath(png_path))
-    if not os.path.isdir(folder):
-        raise RenderError(f"cannot write {png_path}: the folder {folder} does not exist")
-    fd, tmp = tempfile.mkstemp(prefix="." + os.path.basename(png_path) + ".", suffix=".png",
-                               dir=folder)
-    os.close(fd)
-    return tmp
-
-
 def _remove(path: str) -> None:
     try:
         os.remove(path)
     except FileNotFoundError:
         pass
-
-
-def _umask() -> int:
-    mask = os.umask(0o022)
-    os.umask(mask)
-    return mask
 
 
 def strip_png_dates(data: bytes) -> bytes:
@@ -179,21 +162,23 @@ def strip_png_dates(data: bytes) -> bytes:
     return b"".join(out) + data[i:]
 
 
-def _finish(tmp: str, png_path: str, tool: str) -> None:
-    """Move a finished temporary image over ``png_path``; never leave a half-written file.
-
-    Time stamps are stripped from the PNG; the temporary file was created private (0600), the
-    image gets the usual ``0666 & ~umask``."""
+def _finish(tmp: str, tool: str) -> None:
+    """Check the image ``tool`` wrote to ``tmp`` (a truncated or empty PNG is an error, never
+    an output) and strip its time stamps, so that equal renders are equal files."""
     if os.path.getsize(tmp) == 0:
         raise RenderError(f"{tool} finished but wrote no image")
+    from PIL import Image
+    try:
+        with Image.open(tmp) as im:
+            im.load()
+    except Exception as err:   # Pillow raises OSError, SyntaxError, ValueError … for bad files
+        raise RenderError(f"{tool} finished but its image is damaged ({err})") from None
     with open(tmp, "rb") as fh:
         data = fh.read()
     clean = strip_png_dates(data)
     if clean != data:
         with open(tmp, "wb") as fh:
             fh.write(clean)
-    os.chmod(tmp, 0o666 & ~_umask())
-    os.replace(tmp, png_path)
 
 
 def _check_size(size: tuple[int, int]) -> tuple[int, int]:
@@ -331,19 +316,19 @@ def render_pov(pov_path: str, png_path: str, *, size: tuple[int, int] = (640, 48
     pov = os.path.abspath(pov_path)
     if not os.path.isfile(pov):
         raise RenderError(f"cannot render {pov_path}: no such file")
-    tmp = _temp_png(png_path)
-    cmd = povray_command(exe, os.path.basename(pov), tmp, (w, h), quality, antialias, threads)
-    try:
-        rc, output = _run_with_progress(cmd, os.path.dirname(pov), w * h, quiet, timeout)
-        if rc != 0:
-            raise pov_error(output, pov, rc)
-        _finish(tmp, png_path, "POV-Ray")
-    except _Timeout:
-        raise RenderError(f"POV-Ray did not finish within {timeout:g} s",
-                          hint="lower the size or quality, or raise the timeout") from None
-    finally:
-        _remove(tmp)
-        _remove(os.path.splitext(tmp)[0] + ".pov-state")   # left behind when povray is killed
+    with atomic_path(png_path) as tmp:
+        cmd = povray_command(exe, os.path.basename(pov), tmp, (w, h), quality, antialias,
+                             threads)
+        try:
+            rc, output = _run_with_progress(cmd, os.path.dirname(pov), w * h, quiet, timeout)
+            if rc != 0:
+                raise pov_error(output, pov, rc)
+            _finish(tmp, "POV-Ray")
+        except _Timeout:
+            raise RenderError(f"POV-Ray did not finish within {timeout:g} s",
+                              hint="lower the size or quality, or raise the timeout") from None
+        finally:
+            _remove(os.path.splitext(tmp)[0] + ".pov-state")   # left when povray is killed
 
 
 def _run_with_progress(cmd: list[str], cwd: str, pixels: int, quiet: bool,
@@ -434,18 +419,16 @@ def render_scad(scad_path: str, png_path: str, *, size: tuple[int, int] = (640, 
     scad = os.path.abspath(scad_path)
     if not os.path.isfile(scad):
         raise RenderError(f"cannot render {scad_path}: no such file")
-    tmp = _temp_png(png_path)
-    cmd = ([xvfb, "-a", "-s", _XVFB_SCREEN] if xvfb else []) + [
-        exe, "--hardwarnings", "-o", tmp, f"--imgsize={w},{h}", *scad_camera_args(camera, (w, h)),
-        "--colorscheme=Tomorrow", os.path.basename(scad)]
-    try:
-        rc, output = _run(cmd, os.path.dirname(scad), timeout)
-        err = scad_error(output, scad, rc)
-        if err is not None:
-            raise err
-        _finish(tmp, png_path, "OpenSCAD")
-    except _Timeout:
-        raise RenderError(f"OpenSCAD did not finish within {timeout:g} s",
-                          hint="simplify the model or raise the timeout") from None
-    finally:
-        _remove(tmp)
+    with atomic_path(png_path) as tmp:
+        cmd = ([xvfb, "-a", "-s", _XVFB_SCREEN] if xvfb else []) + [
+            exe, "--hardwarnings", "-o", tmp, f"--imgsize={w},{h}",
+            *scad_camera_args(camera, (w, h)), "--colorscheme=Tomorrow", os.path.basename(scad)]
+        try:
+            rc, output = _run(cmd, os.path.dirname(scad), timeout)
+            err = scad_error(output, scad, rc)
+            if err is not None:
+                raise err
+            _finish(tmp, "OpenSCAD")
+        except _Timeout:
+            raise RenderError(f"OpenSCAD did not finish within {timeout:g} s",
+                              hint="simplify the model or raise the timeout") from None

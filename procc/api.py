@@ -48,10 +48,15 @@ def load(path: str, *, text: str | None = None, search: list[str] | None = None,
         except OSError as err:
             raise ProcError(f"cannot read {path}: {err.strerror or err}") from None
     return load_program(path, text, opts.search if search is None else search,
-                        max_depth=opts.max_imports)
+                        max_depth=opts.max_imports, **parse_limits(opts))
 
 
 TEXT_PATH = "<string>"     # the name a scene given as text goes by in messages
+
+
+def parse_limits(opts: Options) -> dict[str, int]:
+    """The parser's limits from the options (the source limit is in MiB)."""
+    return {"max_nesting": opts.max_nesting, "max_source": opts.max_source << 20}
 
 
 def _is_text(source: str) -> bool:

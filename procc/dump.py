@@ -30,8 +30,8 @@ def dump(path: str, stage: str, opts: Options, obj: str | None = None,
             raise ProcError(f"cannot read {path}: {err.strerror or err}") from None
         if stage == "tokens":
             return "".join(f"{t.line}:{t.column}\t{t.type}\t{str(t)!r}\n"
-                           for t in P.tokens(text, path))
-        tree = P.parse(text, path)
+                           for t in P.tokens(text, path, **api.parse_limits(opts)))
+        tree = P.parse(text, path, **api.parse_limits(opts))
         if stage == "tree":
             return tree.pretty()
         from procc.dsl.transform import to_ast

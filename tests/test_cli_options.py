@@ -109,6 +109,20 @@ def test_image_and_import_limits(proc_file: ProcFile, tmp_path: Path) -> None:
     assert "--max-imports" in deep.stderr
 
 
+def test_nesting_and_source_limits(proc_file: ProcFile) -> None:
+    deep = proc_file("let x = " + "(" * 20 + "1" + ")" * 20 + "\nplace sphere(x)\n")
+    assert run_procc("check", str(deep)).returncode == 0
+    low = run_procc("check", str(deep), "--max-nesting", "10")
+    assert low.returncode == 1 and "brackets nested more than 10 deep" in low.stderr
+    assert "--max-nesting N" in low.stderr
+    big = proc_file("place sphere(1)\n" + "// " + "x" * (1 << 20) + "\n", "big.proc")
+    assert run_procc("check", str(big)).returncode == 0
+    small = run_procc("check", str(big), "--max-source", "1")
+    assert small.returncode == 1 and "more than the limit of 1,048,576" in small.stderr
+    assert "--max-source N" in small.stderr
+    assert run_procc("dump", str(deep), "--stage", "tokens", "--max-nesting", "10").returncode == 1
+
+
 def test_limits_take_whole_numbers_and_respect_ceilings(proc_file: ProcFile) -> None:
     src = proc_file("place sphere(1)\n")
     for bad in ("0", "-3", "1.5", "lots"):

@@ -28,7 +28,6 @@ _RUNTIME: dict[tuple[str, str], frozenset[str]] = {
 
 def check_module(scope: ModuleScope) -> list[ProcError]:
     """Every problem found in one module, in source order."""
-    from procc.compiler import generators  # noqa: F401  (noise and shape functions register)
     errors: list[ProcError] = list(scope.errors)
     c = _Checker(scope, errors)
     for s in scope.module.statements:
@@ -141,8 +140,8 @@ class _Checker:
             return
         bound = bound | _RUNTIME.get((where, it.key), frozenset())
         for i, a in enumerate(it.args):
-            if i > 0 and it.key not in SYMBOLIC and self._stray_property(a.value, schema, where,
-                                                                         bound):
+            if i > 0 and it.key not in SYMBOLIC and self._stray_property(
+                    a.value, schema, where, bound, followed=i + 1 < len(it.args)):
                 continue
             if i == 0 and it.key in SYMBOLIC and isinstance(a.value, (ast.Name, ast.Call)):
                 if isinstance(a.value, ast.Call):
@@ -160,18 +159,25 @@ class _Checker:
                        bound)
 
     def _stray_property(self, v: ast.Expr, schema: Schema, where: str,
-                        bound: frozenset[str]) -> bool:
+                        bound: frozenset[str], followed: bool = False) -> bool:
         """A misspelled property word after a value (`look_at [0, 2, 0] angel 40`) reads as one
-        more value of the property before it: report it as the property it resembles."""
+        more value of the property before it: report it as the property it resembles.  A word
+        that also resembles a name in scope is taken for that name, unless a value follows it
+        (`angel 40` reads as a property with its value)."""
         if not isinstance(v, ast.Name) or len(v.parts) != 1:
             return False
         word = v.parts[0]
         known = bound | self.top | set(CONSTANTS)
-        if word in known or did_you_mean(word, sorted(known)) is not None:
+        if word in known:
+            return False
+        as_name = did_you_mean(word, sorted(known))
+        if as_name is not None and not followed:
             return False
         hint = did_you_mean(word, sorted(schema))
         if hint is None:
             return False
+        if as_name is not None:
+            hint = f"{hint[:-1]}, or the name {as_name.removeprefix('did you mean ')}"
         self.err(f"unknown property '{word}' in {where}", v.span, hint)
         return True
 

@@ -86,13 +86,14 @@ def read_source(path: str) -> str:
 
 
 def load_program(path: str, text: str, search: list[str] | None = None,
-                 max_depth: int = MAX_DEPTH) -> Program:
+                 max_depth: int = MAX_DEPTH, **limits: int) -> Program:
     """Parse ``text`` (the file at ``path``) and every module it imports, recursively; chains
-    of imports deeper than ``max_depth`` are refused."""
+    of imports deeper than ``max_depth`` are refused; ``limits`` (``max_nesting``,
+    ``max_source``) go to the parser for every file."""
     search = [str(Path(d).resolve()) for d in (search or [])]
     prog = Program(main=path)
     prog.sources[path] = text
-    _load(prog, path, text, search, [], max_depth)
+    _load(prog, path, text, search, [], max_depth, limits)
     return prog
 
 
@@ -109,8 +110,8 @@ def _shown(path: str) -> str:
 
 
 def _load(prog: Program, path: str, text: str, search: list[str], chain: list[str],
-          max_depth: int) -> None:
-    mod = parse_module(text, path)
+          max_depth: int, limits: dict[str, int]) -> None:
+    mod = parse_module(text, path, **limits)
     prog.modules[path] = mod
     prog.sources[path] = text
     here = [*chain, path]
@@ -129,7 +130,7 @@ def _load(prog: Program, path: str, text: str, search: list[str], chain: list[st
                                   f"{' -> '.join(_shown(p) for p in [*here, target])}",
                                   stmt.span, hint="raise the limit with --max-imports N")
         if target not in prog.modules:
-            _load(prog, target, read_source(target), search, here, max_depth)
+            _load(prog, target, read_source(target), search, here, max_depth, limits)
 
 
 def _imports(stmts: tuple[ast.Stmt, ...]) -> list[ast.Import]:

@@ -152,9 +152,10 @@ def raw_parse(text: str, start: str = "start") -> Tree:
             post.progress = None
 
 
-def tokens(text: str, path: str) -> list[Token]:
+def tokens(text: str, path: str, *, max_nesting: int = MAX_NESTING,
+           max_source: int = MAX_SOURCE_BYTES) -> list[Token]:
     """The tokens the parser reads from ``text`` (the contextual lexer, guided by the parser)."""
-    check_text(text, path)
+    check_text(text, path, max_nesting=max_nesting, max_source=max_source)
     ip = get_parser().parse_interactive(text, start="start")
     out: list[Token] = []
     try:
@@ -169,16 +170,19 @@ def tokens(text: str, path: str) -> list[Token]:
             out.append(tok)
         ip.feed_eof(out[-1] if out else None)
     except UnexpectedInput:
-        parse(text, path)   # raises the same error, translated, with its label
+        parse(text, path, max_nesting=max_nesting, max_source=max_source)   # raises it, named
         raise
     return out
 
 
-def check_text(text: str, path: str) -> None:
-    """Reject inputs that are not text, too large, or nested too deeply, before parsing."""
-    if len(text) > MAX_SOURCE_BYTES:
-        raise LimitExceeded(f"file is {len(text)} characters, more than the limit of "
-                            f"{MAX_SOURCE_BYTES}", SourceSpan(path, 1, 1, 1, 2))
+def check_text(text: str, path: str, *, max_nesting: int = MAX_NESTING,
+               max_source: int = MAX_SOURCE_BYTES) -> None:
+    """Reject inputs that are not text, longer than ``max_source`` characters, or with brackets
+    nested more than ``max_nesting`` deep, before parsing."""
+    if len(text) > max_source:
+        raise LimitExceeded(f"file is {len(text):,} characters, more than the limit of "
+                            f"{max_source:,}", SourceSpan(path, 1, 1, 1, 2),
+                            hint="raise the limit with --max-source N (MiB)")
     nul = text.find("\x00")
     if nul >= 0:
         line = text.count("\n", 0, nul) + 1
@@ -187,23 +191,36 @@ def check_text(text: str, path: str) -> None:
                               SourceSpan.point(path, line, col))
     if not text:
         return
+    pos = _too_deep(text, max_nesting)
+    if pos is not None and ('"' in text or "/" in text):
+        # brackets in strings and comments do not count: look again with those blanked out
+        pos = _too_deep(_QUIET.sub(lambda m: " " * len(m.group()), text), max_nesting)
+    if pos is not None:
+        line = text.count("\n", 0, pos) + 1
+        col = pos - (text.rfind("\n", 0, pos) + 1) + 1
+        raise LimitExceeded(f"brackets nested more than {max_nesting} deep",
+                            SourceSpan.point(path, line, col),
+                            hint="nothing in a scene needs this; check for a runaway "
+                                 "generator, or raise the limit with --max-nesting N")
+
+
+_QUIET = re.compile(r'"(?:\\.|[^"\\\n])*"|/\*.*?(?:\*/|\Z)|(?<!\S)//[^\n]*', re.S)
+
+
+def _too_deep(text: str, max_nesting: int) -> int | None:
+    """The offset where brackets first nest more than ``max_nesting`` deep, or None."""
     codes = np.frombuffer(text.encode("utf-32-le"), dtype=np.uint32)
     opens = np.isin(codes, (ord("("), ord("["), ord("{"))).astype(np.int32)
     closes = np.isin(codes, (ord(")"), ord("]"), ord("}"))).astype(np.int32)
-    depth = np.cumsum(opens - closes)
-    over = np.flatnonzero(depth > MAX_NESTING)
-    if over.size:
-        pos = int(over[0])
-        line = text.count("\n", 0, pos) + 1
-        col = pos - (text.rfind("\n", 0, pos) + 1) + 1
-        raise LimitExceeded(f"brackets nested more than {MAX_NESTING} deep",
-                            SourceSpan.point(path, line, col),
-                            hint="nothing in a scene needs this; check for a runaway generator")
+    over = np.flatnonzero(np.cumsum(opens - closes) > max_nesting)
+    return int(over[0]) if over.size else None
 
 
-def parse(text: str, path: str, start: str = "start") -> Tree:
-    """Parse ``text`` (from ``path``) into a lark Tree, raising ProcSyntaxError on bad input."""
-    check_text(text, path)
+def parse(text: str, path: str, start: str = "start", *, max_nesting: int = MAX_NESTING,
+          max_source: int = MAX_SOURCE_BYTES) -> Tree:
+    """Parse ``text`` (from ``path``) into a lark Tree, raising ProcSyntaxError on bad input
+    and LimitExceeded past ``max_source`` characters or ``max_nesting`` nested brackets."""
+    check_text(text, path, max_nesting=max_nesting, max_source=max_source)
     try:
         return raw_parse(text, start)
     except UnexpectedInput as err:
@@ -217,7 +234,7 @@ def parse(text: str, path: str, start: str = "start") -> Tree:
 
 # Labelled bad snippets: lark's match_examples finds the one whose parser state matches.
 SYNTAX_EXAMPLES: dict[str, list[str]] = {
-    "unclosed '{': a block is missing its closing '}'": [
+    "unclosed '{'": [
         "scene { camera { at [0, 0, 0] }",
         "material m { color [1, 0, 0]",
         "lsystem a { axiom F\n",
@@ -294,7 +311,7 @@ SYNTAX_EXAMPLES: dict[str, list[str]] = {
         "place 3",
         "place at [0, 0, 0]",
     ],
-    "expected a loop 'NAME in START..STOP' after 'repeat'": [
+    "expected a loop such as 'i in 0..10' after 'repeat'": [
         "repeat { }",
         "repeat i 0..3 { }",
         "repeat i in 0 3 { }",
@@ -319,24 +336,30 @@ def _example_matcher() -> Callable[[UnexpectedInput], str | None]:
 _PRETTY = {
     "NAME": "a name", "NUMBER": "a number", "STRING": "a string", "$END": "end of file",
     "_NL": "end of line", "CHUNK": "an L-system word", "PRED_CHUNK": "a predecessor",
-    "SPREAD": "'±'",
+    "SPREAD": "'±'", "MODRUN": "a module name", "TSYM": "a turtle symbol",
 }
-_STATEMENT_WORDS = {"PLACE", "PARAM", "LET", "IMPORT", "SCENE", "REPEAT"}
-_DECL_WORDS = {"LSYSTEM", "MATERIAL", "IFS", "ESCAPE", "TERRAIN", "PLANET", "CLOUD", "ROCK",
-               "PARTICLES", "CLOTH", "ECOSYSTEM", "SURFACE"}
+_STATEMENT_WORDS = frozenset({"PLACE", "PARAM", "LET", "IMPORT", "SCENE", "REPEAT"})
+_VALUE_STARTS = frozenset({"NUMBER", "NAME", "STRING", "LSQB", "LPAR", "MINUS", "PLUS", "NOT",
+                           "RGB", "ON", "OFF", "TRUE", "FALSE"})
+_OPERATOR_TEXTS = frozenset({"+", "-", "*", "/", "%", "^", "±", "+-", "?", "or", "and", "==",
+                             "!=", "<=", ">=", "<", ">"})
+_ENTRY_EXTRA = frozenset({"DEFINE", "REPEAT"})
 _LABEL_OPEN = {
     "(": "unclosed '(': a parenthesis is missing its closing ')'",
     "[": "unclosed '[': a vector is missing its closing ']'",
-    "{": "unclosed '{': a block is missing its closing '}'",
+    "{": "unclosed '{'",
 }
 _LABEL_UNMATCHED = "unmatched closing bracket: nothing is open here for it to close"
 _LABEL_STRING = "unterminated string: a '\"' is missing its closing quote"
 _LABEL_COMMENT = "unterminated comment: a '/*' is missing its closing '*/'"
+_LABEL_ARROW = "a production needs '->' between predecessor and successor"
 _SCANNED = {"unclosed '[': a vector is missing its closing ']'", _LABEL_UNMATCHED, _LABEL_STRING,
             _LABEL_COMMENT}
 _FIRST_WORD = re.compile(r"[A-Za-z_][A-Za-z0-9_]*|\d+(?:\.\d+)?|\S")
 _CLOSE = {")": "(", "]": "[", "}": "{"}
 _STRING = re.compile(r'"(\\.|[^"\\\n])*"')
+_WRONG_ARROW = re.compile(r"=>|:=|→|⇒|=|—>|–>")
+_RULES_OPENER = re.compile(r"\b(rules|interpret|decompose|homomorphism)\s*\Z")
 
 
 @functools.lru_cache(maxsize=1)
@@ -348,13 +371,36 @@ def _terminal_texts() -> dict[str, str]:
     return out
 
 
+@functools.lru_cache(maxsize=None)
+def _rule_words(rule: str) -> frozenset[str]:
+    """The keyword terminals a one-keyword rule of the grammar (``decl_kind``, ``key``, …)
+    chooses between."""
+    return frozenset(r.expansion[0].name for r in get_parser().rules
+                     if r.origin.name == rule and len(r.expansion) == 1
+                     and r.expansion[0].is_term)
+
+
+def _words_of(*rules: str) -> frozenset[str]:
+    return frozenset().union(*(_rule_words(r) for r in rules))
+
+
+def _entry_words() -> frozenset[str]:
+    """Every keyword that may start an entry of a block."""
+    return _words_of("key", "chunk_key", "ignore_key", "rules_key") | _ENTRY_EXTRA
+
+
+def _keyword_texts(names: frozenset[str]) -> set[str]:
+    texts = _terminal_texts()
+    return {texts[n][1:-1] for n in names if n in texts}
+
+
 def _token_text(err: UnexpectedInput) -> str:
     """The text of the failing token; a word chunk where no word was expected is cut to its
     first word (the contextual lexer falls back to chunks for text it cannot place)."""
     tok = getattr(err, "token", None)
     text = str(tok) if tok is not None else ""
     if tok is not None and tok.type in ("CHUNK", "PRED_CHUNK") and not (
-            {"CHUNK", "PRED_CHUNK"} & set(getattr(err, "expected", ()))):
+            {"CHUNK", "PRED_CHUNK"} & _accepted(err)):
         m = _FIRST_WORD.search(text)
         text = m.group(0) if m else text
     return text.split("\n")[0]
@@ -365,22 +411,76 @@ def _pretty_token(tok: Token, text: str | None = None) -> str:
         return "end of file"
     if tok.type == "_NL":
         return "end of line"
-    text = str(tok) if text is None else text
+    return _shorten(str(tok) if text is None else text)
+
+
+def _shorten(text: str) -> str:
+    """``text`` quoted for a message, cut to 30 characters."""
     return repr(text if len(text) <= 30 else text[:27] + "...")
 
 
-def _expected(err: UnexpectedInput) -> str:
-    expected = set(getattr(err, "expected", ()))
+def _accepted(err: UnexpectedInput) -> set[str]:
+    """The terminals the parser would take where it failed.  Asked of the parser itself: the
+    LALR tables list tokens merged in from similar states that would fail one step later."""
+    cached = getattr(err, "_procc_accepted", None)
+    if cached is not None:
+        return cached
+    found = set(getattr(err, "expected", None) or getattr(err, "allowed", None) or ())
+    ip = getattr(err, "interactive_parser", None)
+    if ip is not None:
+        with contextlib.suppress(Exception):   # fall back to lark's own list
+            found = set(ip.accepts())
+    err._procc_accepted = found    # type: ignore[attr-defined]
+    return found
+
+
+def _expected_words(accepted: set[str]) -> list[str]:
+    """What the parser would take, in words: groups ("a property name", "a value") for the
+    big families, the token itself ('}', '->') for the rest; never a grammar-internal name."""
+    left = set(accepted)
     texts = _terminal_texts()
-    head: list[str] = []
-    if _STATEMENT_WORDS <= expected:
-        expected -= _STATEMENT_WORDS | _DECL_WORDS
-        head = ["a new statement (place, scene, param, let, import, repeat or a declaration)"]
-    names = sorted({texts[t] for t in expected if t in texts})
-    if len(names) > 8:
-        names = names[:8] + ["…"]
-    names = head + names
-    return "expected " + ", ".join(names) if names else ""
+    groups: list[str] = []
+    mods = _rule_words("modkey")
+    if mods and mods <= left:
+        groups.append("a modifier (" + ", ".join(texts[m][1:-1] for m in sorted(mods)) + ")")
+        left -= mods
+    if {"MODRUN", "TSYM"} <= left:
+        groups.append("a module or symbol (like F, +, [ or ])")
+        left -= {n for n in left if n in ("MODRUN", "TSYM") or texts.get(n, "")[1:-1]
+                 in ("[", "]", "{", "}", "~", "?", "@")}
+    decls = _rule_words("decl_kind")
+    if _STATEMENT_WORDS <= left:
+        groups.append("a statement (place, scene, let, param, import, repeat or a declaration "
+                      "such as lsystem or material)")
+        left -= _STATEMENT_WORDS | decls | {"SEMICOLON"}
+    keys = _rule_words("key")
+    if len(keys & left) * 2 > len(keys):
+        groups.append("a property name")
+        left -= _entry_words() | {"SEMICOLON"}
+    if {"NUMBER", "NAME", "LSQB", "LPAR"} <= left:
+        groups.append("a value")
+        left -= _VALUE_STARTS | (_rule_words("sep") - {"COMMA"})
+    operators = {n for n in left if texts.get(n, "")[1:-1] in _OPERATOR_TEXTS}
+    if "STAR" in operators:
+        groups.append("an operator")
+        left -= operators
+    if _rule_words("csg_op") <= left and "NAME" in left:
+        groups.append("a shape (a name, a primitive such as sphere(1), or union { … })")
+        left -= _rule_words("csg_op") | {"NAME"}
+    end = ["end of file"] if "$END" in left else []
+    single = sorted({texts[t] for t in left - {"$END"} if t in texts})
+    if len(single) > 8:
+        single = single[:8] + ["…"]
+    return groups + single + end
+
+
+def _expected(err: UnexpectedInput) -> str:
+    words = _expected_words(_accepted(err))
+    if not words:
+        return ""
+    if len(words) == 1:
+        return "expected " + words[0]
+    return "expected " + ", ".join(words[:-1]) + " or " + words[-1]
 
 
 def _keyword_hint(err: UnexpectedInput) -> str | None:
@@ -390,49 +490,136 @@ def _keyword_hint(err: UnexpectedInput) -> str | None:
     if not _NAME.match(word):
         return None
     texts = _terminal_texts()
-    words = [texts[t][1:-1] for t in getattr(err, "expected", ()) if t in texts
+    words = [texts[t][1:-1] for t in _accepted(err) if t in texts
              and _NAME.match(texts[t][1:-1])]
+    if _STATEMENT_WORDS <= _accepted(err) and word in _keyword_texts(_entry_words()):
+        return (f"'{word}' is a property, not a statement: it goes inside a block such as "
+                f"scene {{ … }} or a declaration's {{ … }}")
     close = difflib.get_close_matches(word, words, n=1, cutoff=0.7)
     return f"did you mean '{close[0]}'?" if close and close[0] != word else None
+
+
+_MARKS = re.compile(r'"(?:\\.|[^"\\\n])*"|(")|/\*.*?(?:\*/|\Z)|(?<!\S)//[^\n]*|([()\[\]{}])',
+                    re.S)
+
+
+def _bracket_marks(text: str, end: int) -> Iterator[tuple[str, int]]:
+    """The brackets of ``text[:end]`` in order as (character, offset), skipping strings and
+    comments; a '"' that starts a string never closed on its line comes as ('"', offset)."""
+    for m in _MARKS.finditer(text, 0, end):
+        if m.group(2) is not None:
+            yield m.group(2), m.start()
+        elif m.group(1) is not None:
+            yield '"', m.start()
 
 
 def _open_brackets(text: str, end: int) -> list[tuple[str, int]]:
     """The brackets still open at offset ``end`` (skipping strings and comments), innermost last.
 
     A closer with nothing open is returned as the only entry; a closer that does not match the
-    innermost opener stops the scan there (that opener is the unclosed one)."""
+    innermost opener stops the scan there (that opener is the unclosed one), and so does a
+    string that is never closed."""
     stack: list[tuple[str, int]] = []
-    i = 0
-    while i < end:
-        ch = text[i]
+    for ch, i in _bracket_marks(text, end):
         if ch == '"':
-            m = _STRING.match(text, i)
-            if m is None:
-                return stack
-            i = m.end()
-            continue
-        if text.startswith("/*", i):
-            j = text.find("*/", i + 2)
-            i = end if j < 0 else j + 2
-            continue
-        if text.startswith("//", i) and (i == 0 or text[i - 1].isspace()):
-            j = text.find("\n", i)
-            i = end if j < 0 else j
-            continue
+            return stack
         if ch in "([{":
             stack.append((ch, i))
-        elif ch in _CLOSE:
-            if not stack:
-                return [(ch, i)]
-            if stack[-1][0] != _CLOSE[ch]:
-                return stack
+        elif not stack:
+            return [(ch, i)]
+        elif stack[-1][0] != _CLOSE[ch]:
+            return stack
+        else:
             stack.pop()
-        i += 1
     return stack
+
+
+@functools.lru_cache(maxsize=2)
+def _brace_pairs(text: str) -> tuple[dict[int, int], tuple[int, ...]]:
+    """Every '{' matched to its '}' (offsets, strings and comments skipped), and the '{'
+    left open at the end of the text."""
+    pairs: dict[int, int] = {}
+    stack: list[int] = []
+    for ch, i in _bracket_marks(text, len(text)):
+        if ch == '"':
+            break
+        if ch == "{":
+            stack.append(i)
+        elif ch == "}" and stack:
+            pairs[stack.pop()] = i
+    return pairs, tuple(stack)
 
 
 def _line_col(text: str, pos: int) -> tuple[int, int]:
     return text.count("\n", 0, pos) + 1, pos - (text.rfind("\n", 0, pos) + 1) + 1
+
+
+def _indent(text: str, pos: int) -> int:
+    """The indentation of the line holding offset ``pos``."""
+    start = text.rfind("\n", 0, pos) + 1
+    line = text[start:pos + 1]
+    return len(line) - len(line.lstrip(" \t"))
+
+
+def _starts_line(text: str, pos: int) -> bool:
+    return not text[text.rfind("\n", 0, pos) + 1:pos].strip()
+
+
+def _misread_closer(text: str, before: int, inside: int) -> tuple[int, int] | None:
+    """A '{' whose '}' seems to belong to an outer block: the first '}' before ``before`` that
+    starts its line left of the line its '{' is on, for a '{' after offset ``inside``.
+    Returns (opener, closer) offsets."""
+    pairs, _ = _brace_pairs(text)
+    for close, opener in sorted((c, o) for o, c in pairs.items()):
+        if close >= before:
+            break
+        if (opener > inside and _starts_line(text, close)
+                and text.count("\n", opener, close) > 0
+                and _indent(text, close) < _indent(text, opener)):
+            return opener, close
+    return None
+
+
+def _never_closed(text: str, path: str, opener: int, found: str = "",
+                  hint: str | None = None) -> ProcSyntaxError:
+    line, col = _line_col(text, opener)
+    return ProcSyntaxError(f"unclosed '{{': the '{{' opened at line {line}, column {col} is "
+                           f"never closed" + (f" (found {found})" if found else ""),
+                           SourceSpan.point(path, line, col), hint=hint)
+
+
+def _unclosed_brace(text: str, path: str, pos: int, outermost: int, found: str
+                    ) -> ProcSyntaxError:
+    """The '{' to blame for a block still open at ``pos``: one whose '}' (by indentation)
+    closes an outer block, or else the innermost one open."""
+    misread = _misread_closer(text, pos, outermost)
+    if misread is not None:
+        opener, close = misread
+        cline, ccol = _line_col(text, close)
+        return _never_closed(text, path, opener, found,
+                             hint=f"going by indentation, the '}}' at line {cline}, column "
+                                  f"{ccol} closes an outer block; add this block's '}}' "
+                                  f"before it")
+    opened = _open_brackets(text, pos)
+    inner = next(w for ch, w in reversed(opened) if ch == "{")
+    return _never_closed(text, path, inner, found, hint=_outdented_line(text, inner, pos))
+
+
+def _outdented_line(text: str, opener: int, end: int) -> str | None:
+    """Where a block left open seems to end: the first line after its '{' (before ``end``)
+    indented no deeper than the '{' line, as a hint."""
+    depth = _indent(text, opener)
+    at = text.find("\n", opener)
+    while 0 <= at < end:
+        nxt = text.find("\n", at + 1)
+        line = text[at + 1:nxt if nxt >= 0 else len(text)]
+        body = line.lstrip(" \t")
+        if body and not body.startswith(("}", "//", "/*")) and len(line) - len(body) <= depth:
+            number = text.count("\n", 0, at + 1) + 1
+            return (f"line {number} is not indented inside this block; its '}}' seems to "
+                    f"belong before that line")
+        at = nxt
+    return None
 
 
 def _bracket_problem(err: UnexpectedInput, text: str, path: str) -> ProcSyntaxError | None:
@@ -456,10 +643,16 @@ def _bracket_problem(err: UnexpectedInput, text: str, path: str) -> ProcSyntaxEr
         return ProcSyntaxError(f"{_LABEL_UNMATCHED} (found {ch!r})", SourceSpan.point(path, line,
                                                                                        col))
     if at_end:
+        if ch == "{":
+            return _unclosed_brace(text, path, pos, opened[0][1], "")
         return ProcSyntaxError(f"{_LABEL_OPEN[ch]} (found end of file)",
                                SourceSpan.point(path, line, col))
     if _CLOSE[first] != ch:
         eline, ecol = _line_col(text, pos)
+        if ch == "{":
+            return ProcSyntaxError(f"unclosed '{{': the '{{' opened at line {line}, column {col} "
+                                   f"is never closed (found {first!r})",
+                                   SourceSpan.point(path, eline, ecol))
         return ProcSyntaxError(f"{_LABEL_OPEN[ch]} (found {first!r}; the {ch!r} opened at line "
                                f"{line}, column {col})", SourceSpan.point(path, eline, ecol))
     return None
@@ -472,18 +665,114 @@ def _unclosed_before_statement(err: UnexpectedInput, tok: Token, text: str, path
                                ) -> ProcSyntaxError | None:
     """A statement keyword where the innermost open bracket could still be closed: that
     bracket was left open (`at [0, 1, 0` and then `place …` on the next line)."""
-    if tok.type not in _STATEMENT_WORDS | _DECL_WORDS or tok.start_pos is None:
+    if tok.type not in _STATEMENT_WORDS | _rule_words("decl_kind") or tok.start_pos is None:
         return None
     opened = _open_brackets(text, tok.start_pos)
     if not opened or opened[-1][0] in _CLOSE:
         return None
     ch, where = opened[-1]
-    if _CLOSER_TERMINALS[ch] not in getattr(err, "expected", ()):
+    if _CLOSER_TERMINALS[ch] not in _accepted(err):
         return None
-    line, col = _line_col(text, where)
     tline, tcol = _line_col(text, tok.start_pos)
-    return ProcSyntaxError(f"{_LABEL_OPEN[ch]} (found {str(tok)!r} at line {tline}, column "
-                           f"{tcol})", SourceSpan.point(path, line, col))
+    found = f"{str(tok)!r} at line {tline}, column {tcol}"
+    if ch == "{":
+        return _unclosed_brace(text, path, tok.start_pos, opened[0][1], found)
+    line, col = _line_col(text, where)
+    return ProcSyntaxError(f"{_LABEL_OPEN[ch]} (found {found})", SourceSpan.point(path, line, col))
+
+
+def _statement_inside_block(err: UnexpectedInput, text: str, path: str
+                            ) -> ProcSyntaxError | None:
+    """A failure on a line that starts, unindented, with a top-level word (`place`, `lsystem`,
+    …) while a '{' is open that is never properly closed: that block is the mistake."""
+    tok = getattr(err, "token", None)
+    if tok is None or tok.type == "$END" or tok.start_pos is None:
+        return None
+    start = text.rfind("\n", 0, tok.start_pos) + 1
+    m = _FIRST_WORD.match(text, start)
+    words = _keyword_texts(_STATEMENT_WORDS | _rule_words("decl_kind"))
+    if m is None or m.group(0) not in words or m.start() > tok.start_pos:
+        return None
+    opened = [w for ch, w in _open_brackets(text, start) if ch == "{"]
+    if not opened:
+        return None
+    pairs, _ = _brace_pairs(text)
+    inner = opened[-1]
+    close = pairs.get(inner)
+    if close is not None and not (_starts_line(text, close)
+                                  and _indent(text, close) < _indent(text, inner)):
+        return None
+    line, col = _line_col(text, start)
+    return _unclosed_brace(text, path, start, opened[0],
+                           f"'{m.group(0)}' at line {line}, column {col} inside it")
+
+
+def _production_problem(err: UnexpectedInput, text: str, path: str) -> ProcSyntaxError | None:
+    """In a `rules { }` block, a line without '->': a wrong arrow (`F => FF`), or a property
+    or statement where the block was meant to be closed already."""
+    tok = getattr(err, "token", None)
+    if tok is None:
+        return None
+    pos = len(text) if tok.type == "$END" else tok.start_pos
+    if pos is None:
+        return None
+    opened = _open_brackets(text, pos)
+    if not opened or opened[-1][0] != "{":
+        return None
+    brace = opened[-1][1]
+    kind = _RULES_OPENER.search(text, 0, brace)
+    if kind is None:
+        return None
+    start = max(text.rfind("\n", 0, pos) + 1, brace + 1, text.rfind(";", 0, pos) + 1)
+    segment = text[start:pos]
+    stop = text.find("\n", pos)
+    whole = text[start:stop if stop >= 0 else len(text)]
+    opens = _unmatched_parens(whole)
+    if opens and start + opens[0] <= pos:
+        line, col = _line_col(text, start + opens[0])
+        return ProcSyntaxError(f"{_LABEL_OPEN['(']} (found end of line)",
+                               SourceSpan.point(path, line, col))
+    if "->" in whole or not segment.strip():
+        return None
+    arrow = _WRONG_ARROW.search(segment)
+    if arrow is not None:
+        line, col = _line_col(text, start + arrow.start())
+        return ProcSyntaxError(f"{_LABEL_ARROW} (found {arrow.group(0)!r})",
+                               SourceSpan.point(path, line, col, len(arrow.group(0))),
+                               hint="did you mean '->'?")
+    lead = len(segment) - len(segment.lstrip())
+    word = _FIRST_WORD.match(segment, lead)
+    known = _keyword_texts(_entry_words() | _STATEMENT_WORDS | _rule_words("decl_kind"))
+    if word is None or word.group(0) not in known:
+        shown = segment.strip()
+        line, col = _line_col(text, start + lead)
+        parts = shown.split()
+        return ProcSyntaxError(f"{_LABEL_ARROW} (found {_shorten(shown)})",
+                               SourceSpan.point(path, line, col, len(shown)),
+                               hint=f"did you mean '{parts[0]} -> {parts[1]}'?"
+                               if len(parts) == 2 else None)
+    wline, wcol = _line_col(text, start + lead)
+    what = f"'{word.group(0)}' at line {wline}, column {wcol}"
+    pairs, _ = _brace_pairs(text)
+    close = pairs.get(brace)
+    if close is None or (_starts_line(text, close) and _indent(text, close) < _indent(text, brace)):
+        return _never_closed(text, path, brace,
+                             hint=f"{what} is not a production: close the {kind.group(1)} "
+                                  f"block with '}}' before it")
+    return ProcSyntaxError(f"{_LABEL_ARROW}; {what} is not a production",
+                           SourceSpan.point(path, wline, wcol, len(word.group(0))),
+                           hint=f"move '{word.group(0)}' out of the {kind.group(1)} {{ }} block")
+
+
+def _unmatched_parens(line: str) -> list[int]:
+    """Offsets of the '(' of ``line`` left without a ')'."""
+    stack: list[int] = []
+    for i, ch in enumerate(line):
+        if ch == "(":
+            stack.append(i)
+        elif ch == ")" and stack:
+            stack.pop()
+    return stack
 
 
 def _string_problem(text: str, path: str, pos: int) -> ProcSyntaxError | None:
@@ -515,9 +804,10 @@ def translate_error(err: UnexpectedInput, text: str, path: str) -> ProcSyntaxErr
     if tok is not None and tok.type != "$END" and text.startswith("/*", start):
         line, col = _line_col(text, start)
         return ProcSyntaxError(_LABEL_COMMENT, SourceSpan.point(path, line, col, 2))
-    bad = _bracket_problem(err, text, path)
-    if bad is not None:
-        return bad
+    for named in (_production_problem, _bracket_problem, _statement_inside_block):
+        bad = named(err, text, path)
+        if bad is not None:
+            return bad
     if tok is not None and tok.type == "$END":
         lines = text.splitlines() or [""]
         line, col = len(lines), len(lines[-1]) + 1
@@ -527,6 +817,11 @@ def translate_error(err: UnexpectedInput, text: str, path: str) -> ProcSyntaxErr
     label = _example_matcher()(err)
     found = _pretty_token(tok, shown) if tok is not None else "this"
     hint = _keyword_hint(err)
+    if label == _LABEL_OPEN["{"] and start >= 0:
+        braces = [w for ch, w in _open_brackets(text, start) if ch == "{"]
+        if braces:
+            return _unclosed_brace(text, path, start, braces[0], f"{found} at line {line}, "
+                                                                 f"column {col}")
     if label:
         return ProcSyntaxError(f"{label} (found {found})", span, hint=hint)
     expected = _expected(err)

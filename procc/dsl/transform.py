@@ -387,7 +387,10 @@ def _chunk_word(tok: Token | None, path: str, start: str, fallback: SourceSpan) 
         e = P.translate_error(err, text, path)
         assert e.span is not None
         c = col + e.span.column - 1
-        raise ProcSyntaxError(f"in this L-system word: {e.message}",
+        message = e.message.replace("end of file", "end of the word")
+        if message.startswith("unclosed '['"):
+            message = message.replace("a vector is", "a branch is")
+        raise ProcSyntaxError(f"in this L-system word: {message}",
                               SourceSpan(path, line, c, line, c + e.span.end_column
                                          - e.span.column)) from None
     items = _ToAst(path).transform(tree)
@@ -496,9 +499,11 @@ def to_ast(tree: Tree, path: str, source: str = "") -> ast.Module:
     return ast.Module(path, stmts, source)
 
 
-def parse_module(text: str, path: str) -> ast.Module:
-    """Parse and transform a whole file."""
-    return to_ast(P.parse(text, path), path, text)
+def parse_module(text: str, path: str, *, max_nesting: int = P.MAX_NESTING,
+                 max_source: int = P.MAX_SOURCE_BYTES) -> ast.Module:
+    """Parse and transform a whole file (limits as for :func:`procc.dsl.parser.parse`)."""
+    return to_ast(P.parse(text, path, max_nesting=max_nesting, max_source=max_source), path,
+                  text)
 
 
 def parse_expression(text: str, path: str = "<expr>") -> ast.Expr:

@@ -28,7 +28,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 import procc  # noqa: E402
 from procc.compiler import generators  # noqa: E402,F401  (registers the builders)
-from procc.compiler.evaluate import GENERATORS  # noqa: E402
+from procc.compiler.plugin import GENERATORS  # noqa: E402
 
 SCENE = """\
 import "plants"

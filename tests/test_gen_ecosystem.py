@@ -15,7 +15,7 @@ import pytest
 
 import procc
 from procc.compiler import ir
-from procc.compiler.evaluate import GENERATORS, Built
+from procc.compiler.plugin import GENERATORS, Built
 from procc.compiler.gen_ecosystem import (LEAN_LIGHT, MAX_TILT, SCALE_CLAMP, plant_transforms,
                                           terrain_from_built)
 from procc.compiler.kernels import ecosystem as K

@@ -1,23 +1,23 @@
 """Evaluate stage: a checked program + seed + params -> ir.Scene.
 
-Generators (L-systems, fractals, terrain, particles, cloth, ecosystems) register a builder in
-``GENERATORS``; each builds its geometry once per distinct set of arguments, which is declared
-in the scene and instanced wherever it is placed.
+Generators (L-systems, fractals, terrain, particles, cloth, ecosystems) register a builder
+through the plug-in API of compiler/plugin.py; each builds its geometry once per distinct set
+of arguments, which is declared in the scene and instanced wherever it is placed.
 """
 
 from __future__ import annotations
 
 import itertools
-import re
 import math
 import os
-from dataclasses import dataclass, field
+
 from typing import Any, Callable, Iterator
 
 import numpy as np
 
 from procc.compiler import ir
-from procc.compiler.generators import LazyTable
+from procc.compiler.plugin import (GENERATORS, SHAPE_FUNCS, Built, GenContext,  # noqa: F401
+                                   Unbuilt, generator)
 from procc.compiler.expr import CallValue, Symbol, Value, describe
 from procc.compiler.props import Props, as_float, as_vec
 from procc.compiler.scope import (ChainResolver, DeclInstance, DeclRef, ModuleScope,
@@ -26,89 +26,6 @@ from procc.dsl import ast
 from procc.dsl.imports import Program
 from procc.settings import Options, decl_rng, derive_rng, lazy_rng
 from procc.errors import EvalError, LimitExceeded, ProcError, ProcErrors, SourceSpan, did_you_mean
-
-
-@dataclass
-class Built:
-    """What a generator builder returns: geometry plus statistics for `procc stats`."""
-
-    placed: ir.Placed
-    stats: dict[str, Any] = field(default_factory=dict)
-    extra: dict[str, Any] = field(default_factory=dict)   # e.g. the derived word, for `dump`
-
-
-Builder = Callable[["GenContext"], Built]
-GENERATORS: dict[str, Builder] = LazyTable("kinds")     # filled by the gen_* modules
-
-
-def generator(kind: str) -> Callable[[Builder], Builder]:
-    def deco(fn: Builder) -> Builder:
-        GENERATORS[kind] = fn
-        return fn
-    return deco
-
-
-@dataclass
-class GenContext:
-    """What a builder sees: its declaration, resolver with formals bound, rng and options."""
-
-    ev: "Evaluator"
-    inst: DeclInstance
-    resolver: ChainResolver
-    rng: np.random.Generator
-    props: Props
-
-    @property
-    def decl(self) -> ast.Decl:
-        return self.inst.ref.decl
-
-    @property
-    def name(self) -> str:
-        return self.inst.key()
-
-    @property
-    def options(self) -> Options:
-        return self.ev.options
-
-    def material(self, value: Value, span: SourceSpan) -> str:
-        return self.ev.material_name(value, span)
-
-    def new_asset(self, suffix: str) -> str:
-        """A file name for one of this object's assets (``tree_texture.png``, ``fog.df3``): the
-        object's name made safe for a file, plus ``suffix``, numbered when already taken.
-        Encoding a medium's density is the POV backend's work: the IR keeps the array."""
-        stem = re.sub(r"[^A-Za-z0-9_]+", "_", self.name).strip("_") or "object"
-        taken = self.ev.asset_names
-        name, n = stem + suffix, 2
-        while name in taken:
-            name, n = f"{stem}_{n}{suffix}", n + 1
-        taken.add(name)
-        return name
-
-    def stream(self, *names: str) -> np.random.Generator:
-        """A stream of this declaration's own, apart from ``rng`` (``ctx.stream("box")``)."""
-        return derive_rng(self.ev.options.seed, self.inst.ref.qualified, *names)
-
-    def fresh_rng(self) -> np.random.Generator:
-        """A new generator in the state ``rng`` started in (its `seed N` included)."""
-        member = self.props.int("seed") if self.props.has("seed") else None
-        return decl_rng(self.ev.options.seed, self.inst.ref.qualified, member)
-
-    @property
-    def checking(self) -> bool:
-        """Check mode: read and validate every property, then return :meth:`stand_in`."""
-        return self.ev.options.check_only
-
-    def stand_in(self, material: str | None = None) -> Built:
-        """What a builder returns in check mode instead of running its kernel: no geometry,
-        no statistics, ``extra["checked"]`` set (consumers needing the real result stop)."""
-        return Built(ir.Placed(ir.Group(()), material=material, name=self.name,
-                               origin=self.decl.span), {}, {"checked": True})
-
-
-class Unbuilt(Exception):
-    """Raised in check mode by a builder that needs the real result of a generator that was
-    only checked (a stand-in): the builder stops there, having checked what it read."""
 
 
 PRIMITIVES = ("sphere", "box", "cylinder", "cone", "torus", "plane", "mesh")
@@ -473,7 +390,6 @@ class Evaluator:
         return mat.name
 
 
-SHAPE_FUNCS: dict[str, Callable[[Evaluator, ast.Call, Any], ir.Placed]] = LazyTable("shapes")
 
 # The parameters of each primitive, in positional order.
 PRIMITIVE_PARAMS: dict[str, tuple[str, ...]] = {

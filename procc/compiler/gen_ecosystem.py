@@ -25,8 +25,8 @@ import numpy as np
 
 from procc import progress
 from procc.compiler import ir
-from procc.compiler.evaluate import (GENERATORS, PRIMITIVES, Built, GenContext, generator,
-                                     make_primitive)
+from procc.compiler.evaluate import PRIMITIVES, make_primitive
+from procc.compiler.plugin import GENERATORS, Built, GenContext, generator
 from procc.compiler.expr import (EXTERNAL_FUNCS, CallValue, Compiled, Ctx, ExprCompiler, Resolver,
                                  Symbol, Value, describe, did_you_mean)
 from procc.compiler.kernels import ecosystem as K

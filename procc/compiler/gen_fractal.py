@@ -34,8 +34,8 @@ from typing import Any
 import numpy as np
 
 from procc.compiler import ir
-from procc.compiler.evaluate import (SHAPE_FUNCS, Built, Evaluator, GenContext, generator,
-                                     make_primitive, transform_of)
+from procc.compiler.evaluate import Evaluator, make_primitive, transform_of
+from procc.compiler.plugin import SHAPE_FUNCS, Built, GenContext, generator
 from procc.compiler.expr import CallValue, Symbol, Value, describe
 from procc.compiler.gen_terrain import quantise
 from procc.compiler.kernels import escape as E

@@ -21,7 +21,7 @@ from typing import Any
 import numpy as np
 
 from procc.compiler import ir
-from procc.compiler.evaluate import Built, GenContext, generator
+from procc.compiler.plugin import Built, GenContext, generator
 from procc.compiler.expr import describe
 from procc.compiler.props import Props, as_vec
 from procc.errors import EvalError, LimitExceeded

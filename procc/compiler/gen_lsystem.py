@@ -14,7 +14,7 @@ from typing import Any, Callable
 import numpy as np
 
 from procc.compiler import ir
-from procc.compiler.evaluate import Built, GenContext, generator
+from procc.compiler.plugin import Built, GenContext, generator
 from procc.compiler.expr import Ctx, ExprCompiler, Symbol, Value
 from procc.compiler.kernels import lsystem as K
 from procc.compiler.kernels import turtle as T

@@ -37,7 +37,7 @@ from typing import Any, Callable
 import numpy as np
 
 from procc.compiler import ir
-from procc.compiler.evaluate import Built, GenContext, generator
+from procc.compiler.plugin import Built, GenContext, generator
 from procc.compiler.expr import (EXTERNAL_FUNCS, SYMBOL_FUNCS, Compiled, Ctx, ExprCompiler, Symbol,
                                  Value, describe, did_you_mean)
 from procc.compiler.kernels import noise as N

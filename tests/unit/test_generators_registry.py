@@ -7,7 +7,7 @@ import subprocess
 import sys
 
 from procc.compiler import generators
-from procc.compiler.evaluate import GENERATORS, SHAPE_FUNCS
+from procc.compiler.plugin import GENERATORS, SHAPE_FUNCS
 from procc.compiler.expr import EXTERNAL_FUNCS, SYMBOL_FUNCS
 from conftest import ROOT
 

@@ -28,7 +28,9 @@ import numpy as np  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from procc.compiler.kernels import particles as P  # noqa: E402
+from procc.compiler.kernels import collide as Co  # noqa: E402
+from procc.compiler.kernels import forces as Fo  # noqa: E402
+from procc.compiler.kernels import integrate as Int  # noqa: E402
 
 DT = 1.0 / 240.0
 DRAG = 0.1
@@ -158,15 +160,15 @@ def run_c(
 
 
 def run_numpy(x: np.ndarray, v: np.ndarray, repeat: int, method: str) -> tuple[float, np.ndarray, np.ndarray]:
-    field = P.ForceField([P.Gravity((0.0, GRAVITY, 0.0)), P.Drag(DRAG)], np.ones(len(x)))
-    plane = [P.PlaneCollider((0.0, 1.0, 0.0), 0.0, restitution=RESTITUTION)]
-    stepper = P.step_rk4 if method == "rk4" else P.step_euler
-    work = P.Workspace()
+    field = Fo.ForceField([Fo.Gravity((0.0, GRAVITY, 0.0)), Fo.Drag(DRAG)], np.ones(len(x)))
+    plane = [Co.PlaneCollider((0.0, 1.0, 0.0), 0.0, restitution=RESTITUTION)]
+    stepper = Int.step_rk4 if method == "rk4" else Int.step_euler
+    work = Int.Workspace()
     best = float("inf")
     for _ in range(repeat):
         t0 = time.process_time()
         x1, v1 = stepper(field, 0.0, x, v, DT, work=work)
-        P.resolve_collisions(plane, x, v, x1, v1, DT)
+        Co.resolve_collisions(plane, x, v, x1, v1, DT)
         best = min(best, time.process_time() - t0)
     return best, x1.copy(), v1.copy()
 

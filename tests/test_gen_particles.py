@@ -361,8 +361,11 @@ def test_media_are_splatted_into_df3_assets(tmp_path: Path, style: str, field: s
     ev = _ev(tmp_path, text)
     media = [c.shape for c in ev.scene.declarations["p"].shape.children]
     assert media and all(isinstance(m, ir.Medium) for m in media)
+    from procc.backends.pov import pov_assets
+    files = pov_assets(ev.scene)
     for m in media:
-        data = ev.scene.assets[m.asset]
+        assert m.asset not in ev.scene.assets          # encoded by the POV backend
+        data = files[m.asset]
         nx, ny, nz = struct.unpack(">HHH", data[:6])
         assert (nx, ny, nz) == m.density.shape and len(data) == 6 + nx * ny * nz
         assert 0 < m.density.max() <= 1 and any(getattr(m, field))

@@ -21,7 +21,8 @@ MODULES: dict[str, tuple[tuple[str, ...], tuple[str, ...], tuple[str, ...], tupl
     "gen_terrain": (("terrain", "planet", "cloud", "rock"),
                     ("perlin", "simplex", "fbm", "billow", "ridged", "warp", "diamond_square",
                      "midpoint_displacement", "midpoint1d"), (), ("perlin", "simplex")),
-    "gen_particles": (("particles", "cloth"), ("sphere_dir",), (), ()),
+    "gen_particles": (("particles",), ("sphere_dir",), (), ()),
+    "gen_cloth": (("cloth",), (), (), ()),
     "gen_ecosystem": (("ecosystem",), ("image",), (), ()),
     "gen_lightning": (("lightning",), (), (), ()),
 }

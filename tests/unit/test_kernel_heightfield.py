@@ -8,10 +8,21 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
+from procc.compiler.kernels import collide as Co
+from procc.compiler.kernels import forces as Fo
 from procc.compiler.kernels import particles as P
 from procc.compiler.kernels.heightfield import HeightfieldCollider
+from procc.compiler.kernels.integrate import Integrator
 
 G = 9.81
+
+
+def _system(kinds: list[P.ParticleKind], colliders: list, integrator: Integrator, dt: float,
+            duration: float) -> P.ParticleSystem:
+    """Gravity and ``colliders`` over ``duration`` in equal steps of at most ``dt``."""
+    steps = math.ceil(duration / dt - 1e-9)
+    return P.ParticleSystem(kinds, [Fo.Gravity((0.0, -G, 0.0))], P.Colliders(colliders), integrator,
+                            steps, duration / steps)
 GRAV = np.array([0.0, -G, 0.0])
 
 
@@ -35,7 +46,7 @@ def _sine_field(n: int = 33) -> HeightfieldCollider:
 def test_flat_heightfield_time_of_impact_equals_the_plane() -> None:
     rng = np.random.default_rng(3)
     flat = HeightfieldCollider(np.full((4, 6), 0.75), 6.0, 4.0, center=(0.5, -0.5, -0.25))
-    plane = P.PlaneCollider((0.0, 1.0, 0.0), 0.25)
+    plane = Co.PlaneCollider((0.0, 1.0, 0.0), 0.25)
     n, dt = 400, 0.05
     xs = np.column_stack([rng.uniform(-2, 3, n), rng.uniform(0.26, 0.6, n), rng.uniform(-2, 1.5, n)])
     vs = rng.normal(0.0, 3.0, (n, 3))
@@ -62,7 +73,7 @@ def test_flat_heightfield_time_of_impact_equals_the_plane() -> None:
 def test_flat_heightfield_response_equals_the_plane() -> None:
     rng = np.random.default_rng(5)
     flat = HeightfieldCollider(np.zeros((3, 3)), 10.0, 10.0, restitution=0.6, friction=0.3)
-    plane = P.PlaneCollider((0.0, 1.0, 0.0), 0.0, restitution=0.6, friction=0.3)
+    plane = Co.PlaneCollider((0.0, 1.0, 0.0), 0.0, restitution=0.6, friction=0.3)
     n, dt = 300, 1.0 / 60.0
     x0 = np.column_stack([rng.uniform(-3, 3, n), rng.uniform(0.0, 0.2, n), rng.uniform(-3, 3, n)])
     v0 = np.column_stack([rng.normal(0, 2, n), rng.uniform(-15.0, -1.0, n), rng.normal(0, 2, n)])
@@ -71,7 +82,7 @@ def test_flat_heightfield_response_equals_the_plane() -> None:
     results = []
     for col in (flat, plane):
         xa, va = x1.copy(), v1.copy()
-        killed = P.resolve_collisions([col], x0, v0, xa, va, dt)
+        killed = Co.resolve_collisions([col], x0, v0, xa, va, dt)
         assert not killed.any()
         results.append((xa, va))
     np.testing.assert_allclose(results[0][0], results[1][0], rtol=0.0, atol=1e-12)
@@ -82,19 +93,11 @@ def test_flat_heightfield_response_equals_the_plane() -> None:
 def test_ball_bounce_on_a_flat_grid_scales_apex_heights_by_restitution_squared(integrator: str) -> None:
     c = 0.7
     ground = HeightfieldCollider(np.full((3, 4), 0.5), 8.0, 8.0, center=(1.0, -0.25, 2.0), restitution=c)
-    spec = P.ParticleSystemSpec(
-        emitters=(P.EmitterSpec(shape="point", params={"center": (0.3, 1.25, 1.7)}, count=1),),
-        forces=(P.Gravity((0.0, -G, 0.0)),),
-        colliders=(ground,),  # type: ignore[arg-type]
-        integrator=integrator,
-        dt=1 / 240,
-        duration=2.5,
-    )
+    system = _system([P.ParticleKind(0, 0, "point", {"center": (0.3, 1.25, 1.7)}, count=1)],
+                     [ground], Integrator(integrator), dt=1 / 240, duration=2.5)
     samples: list[tuple[float, float]] = []
-    P.simulate(
-        spec, np.random.default_rng(0), max_particles=1,
-        on_step=lambda t, x, v: samples.append((x[0, 1], v[0, 1])),
-    )
+    P.Simulation(system, np.random.default_rng(0), 1).run(
+        on_step=lambda t, x, v: samples.append((x[0, 1], v[0, 1])))
     y, vy = np.array(samples).T
     ground_y = 0.25
     apex = y - ground_y + vy * vy / (2 * G)  # ballistic apex of the current flight above ground
@@ -139,7 +142,7 @@ def test_z_ramp_bounce_matches_the_tilted_plane_collider() -> None:
     zs = np.linspace(-5.0, 5.0, 6)
     grid = np.repeat((s * zs)[:, None], 2, axis=1)
     ramp = HeightfieldCollider(grid, 10.0, 10.0, restitution=0.8, friction=0.1)
-    plane = P.PlaneCollider((0.0, 1.0, -s), 0.0, restitution=0.8, friction=0.1)
+    plane = Co.PlaneCollider((0.0, 1.0, -s), 0.0, restitution=0.8, friction=0.1)
     rng = np.random.default_rng(11)
     n, dt = 200, 1.0 / 50.0
     x0 = np.column_stack([rng.uniform(-3, 3, n), np.zeros(n), rng.uniform(-3, 3, n)])
@@ -150,7 +153,7 @@ def test_z_ramp_bounce_matches_the_tilted_plane_collider() -> None:
     results = []
     for col in (ramp, plane):
         xa, va = x1.copy(), v1.copy()
-        P.resolve_collisions([col], x0, v0, xa, va, dt)
+        Co.resolve_collisions([col], x0, v0, xa, va, dt)
         results.append((xa, va))
     np.testing.assert_allclose(results[0][0], results[1][0], rtol=0.0, atol=1e-11)
     np.testing.assert_allclose(results[0][1], results[1][1], rtol=0.0, atol=1e-9)
@@ -277,7 +280,7 @@ def test_no_particle_ends_below_a_sine_grid_over_many_random_steps() -> None:
         x1, v1 = _ballistic(x, v, dt)
         v1 += rng.normal(0.0, 0.5, (n, 3))  # a kick: the end is off the parabola
         impacts += int(np.count_nonzero(col.distance(x1) < 0.0))
-        killed = P.resolve_collisions([col], x, v, x1, v1, dt)
+        killed = Co.resolve_collisions([col], x, v, x1, v1, dt)
         assert not killed.any()
         assert np.all(col.distance(x1) >= 0.0)
         assert np.all(np.isfinite(x1)) and np.all(np.isfinite(v1))
@@ -294,7 +297,7 @@ def test_elastic_impacts_on_a_sine_grid_keep_the_speed_at_impact() -> None:
     v0 = np.column_stack([rng.normal(0, 1, n), rng.uniform(-6.0, -3.0, n), rng.normal(0, 1, n)])
     x1, v1 = _ballistic(x0, v0, dt)
     hit = col.distance(x1) < 0.0
-    P.resolve_collisions([col], x0, v0, x1, v1, dt)
+    Co.resolve_collisions([col], x0, v0, x1, v1, dt)
     # one impact per step here: the energy of ballistic flight (per unit mass) is conserved
     e0 = 0.5 * np.einsum("ij,ij->i", v0, v0) + G * x0[:, 1]
     e1 = 0.5 * np.einsum("ij,ij->i", v1, v1) + G * x1[:, 1]
@@ -318,23 +321,17 @@ def test_kill_heightfield_stops_particles_at_the_impact_point() -> None:
     v0 = rng.normal(0.0, 2.0, (n, 3))
     x1, v1 = _ballistic(x0, v0, dt)
     inside = col.distance(x1) < 0.0
-    killed = P.resolve_collisions([col], x0, v0, x1, v1, dt)
+    killed = Co.resolve_collisions([col], x0, v0, x1, v1, dt)
     assert 20 < inside.sum() < n
     assert np.array_equal(killed, inside)
     np.testing.assert_allclose(x1[killed, 1], col.height(x1[killed, 0], x1[killed, 2]), atol=1e-9)
     # through simulate: a flat killing floor empties a falling box of particles
     floor = HeightfieldCollider(np.zeros((2, 2)), 20.0, 20.0, kill=True)
-    spec = P.ParticleSystemSpec(
-        emitters=(P.EmitterSpec(shape="box", params={"center": (0.0, 1.0, 0.0), "size": (1.0, 0.2, 1.0)},
-                                count=50),),
-        forces=(P.Gravity((0.0, -G, 0.0)),),
-        colliders=(floor,),  # type: ignore[arg-type]
-        dt=1 / 120,
-        duration=0.3,
-    )
-    assert P.simulate(spec, np.random.default_rng(1), max_particles=100).positions.shape == (50, 3)
-    spec_long = P.ParticleSystemSpec(spec.emitters, spec.forces, spec.colliders, dt=1 / 120, duration=0.6)
-    assert P.simulate(spec_long, np.random.default_rng(1), max_particles=100).positions.shape == (0, 3)
+    box = P.ParticleKind(0, 0, "box", {"center": (0.0, 1.0, 0.0), "size": (1.0, 0.2, 1.0)}, count=50)
+    short = _system([box], [floor], Integrator.RK4, dt=1 / 120, duration=0.3)
+    assert P.Simulation(short, np.random.default_rng(1), 100).run().x.shape == (50, 3)
+    long = _system([box], [floor], Integrator.RK4, dt=1 / 120, duration=0.6)
+    assert P.Simulation(long, np.random.default_rng(1), 100).run().x.shape == (0, 3)
 
 
 @pytest.mark.parametrize(

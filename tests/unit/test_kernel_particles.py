@@ -8,9 +8,36 @@ import math
 import numpy as np
 import pytest
 
+from procc.compiler.kernels import collide as Co
+from procc.compiler.kernels import forces as Fo
+from procc.compiler.kernels import integrate as Int
 from procc.compiler.kernels import particles as P
 
 G = 9.81
+
+
+def _system(kinds: list[P.ParticleKind], forces: list | None = None,
+            colliders: list | P.Colliders | None = None, integrator: str = "rk4",
+            dt: float = 1 / 240, duration: float = 1.0, **kw) -> P.ParticleSystem:
+    """A system over ``duration`` in equal steps of at most ``dt``, as the language makes it."""
+    steps = max(1, math.ceil(duration / dt - 1e-9))
+    col = colliders if isinstance(colliders, P.Colliders) else P.Colliders(list(colliders or []))
+    return P.ParticleSystem(kinds, list(forces or []), col, Int.Integrator(integrator), steps,
+                            duration / steps, **kw)
+
+
+def _run(system: P.ParticleSystem, seed: int, max_particles: int, on_step=None) -> P.SimResult:
+    return P.Simulation(system, np.random.default_rng(seed), max_particles).run(on_step=on_step)
+
+
+def _const(value) -> P.Sample:
+    """The same value for every particle of a batch."""
+    return lambda n, rng: np.array(np.broadcast_to(np.asarray(value, float), (n, *np.shape(value))))
+
+
+def _spread(mean: float, spread: float) -> P.Sample:
+    """Values uniform in ``mean ± spread``."""
+    return lambda n, rng: mean + spread * rng.uniform(-1.0, 1.0, size=n)
 
 
 def _slope(hs: list[float], errors: list[float]) -> float:
@@ -26,7 +53,7 @@ def _slope(hs: list[float], errors: list[float]) -> float:
 def test_global_error_order_on_exponential_decay(method: str, order: int) -> None:
     hs = [1 / 20, 1 / 40, 1 / 80, 1 / 160]
     errors = [
-        abs(P.solve_ode(lambda t, y: -y, np.array([1.0]), 1.0, h, method)[0] - math.exp(-1.0)) for h in hs
+        abs(Int.solve_ode(lambda t, y: -y, np.array([1.0]), 1.0, h, method)[0] - math.exp(-1.0)) for h in hs
     ]
     assert abs(_slope(hs, errors) - order) < 0.05
 
@@ -34,8 +61,8 @@ def test_global_error_order_on_exponential_decay(method: str, order: int) -> Non
 def test_second_order_steppers_match_the_first_order_method_on_the_packed_state() -> None:
     # x'' = -4x as the first-order system (x, v): both forms must give the same RK4 numbers
     x0, v0 = np.array([[1.0, 0.5, -0.2]]), np.array([[0.0, 1.0, 0.3]])
-    x1, v1 = P.integrate((x0, v0), lambda t, x, v: -4.0 * x, "rk4", 0.01, 1.0)
-    y1 = P.solve_ode(lambda t, y: np.stack([y[1], -4.0 * y[0]]), np.stack([x0, v0]), 1.0, 0.01, "rk4")
+    x1, v1 = Int.integrate((x0, v0), lambda t, x, v: -4.0 * x, "rk4", 0.01, 1.0)
+    y1 = Int.solve_ode(lambda t, y: np.stack([y[1], -4.0 * y[0]]), np.stack([x0, v0]), 1.0, 0.01, "rk4")
     np.testing.assert_allclose(x1, y1[0], rtol=0, atol=1e-14)
     np.testing.assert_allclose(v1, y1[1], rtol=0, atol=1e-14)
     exact = x0 * math.cos(2.0) + v0 / 2.0 * math.sin(2.0)
@@ -43,10 +70,10 @@ def test_second_order_steppers_match_the_first_order_method_on_the_packed_state(
 
 
 def test_rk45_meets_its_tolerance_and_adapts_the_step() -> None:
-    y = P.solve_ode(lambda t, y: -y, np.array([1.0]), 1.0, 0.5, "rk45", rtol=1e-10, atol=1e-12)
+    y = Int.solve_ode(lambda t, y: -y, np.array([1.0]), 1.0, 0.5, "rk45", rtol=1e-10, atol=1e-12)
     assert abs(y[0] - math.exp(-1.0)) < 1e-9
     x, v = np.array([[1.0, 0.0, 0.0]]), np.zeros((1, 3))
-    x1, v1, taken, nxt = P.step_rk45(lambda t, x, v: -100.0 * x, 0.0, x, v, 1.0, rtol=1e-8, atol=1e-10)
+    x1, v1, taken, nxt = Int.step_rk45(lambda t, x, v: -100.0 * x, 0.0, x, v, 1.0, rtol=1e-8, atol=1e-10)
     assert taken < 1.0 and nxt > 0.0  # a step of 1 s on omega = 10 is rejected and shrunk
     assert abs(x1[0, 0] - math.cos(10.0 * taken)) < 1e-7
 
@@ -56,13 +83,13 @@ def test_explicit_euler_stability_threshold_and_implicit_decay(k: float) -> None
     f = lambda t, y: -k * y  # noqa: E731
     jac = lambda t, y: np.array([[-k]])  # noqa: E731
     above, below = 2.0 / k * 1.05, 2.0 / k * 0.95
-    assert abs(P.solve_ode(f, np.array([1.0]), 400 * above, above, "euler")[0]) > 1e3
+    assert abs(Int.solve_ode(f, np.array([1.0]), 400 * above, above, "euler")[0]) > 1e3
     trace: list[float] = []
-    P.solve_ode(f, np.array([1.0]), 400 * below, below, "euler", on_step=lambda t, y: trace.append(abs(y[0])))
+    Int.solve_ode(f, np.array([1.0]), 400 * below, below, "euler", on_step=lambda t, y: trace.append(abs(y[0])))
     assert max(trace) <= 1.0
     for dt in (below, above, 10.0 / k, 1000.0 / k):
         decay: list[float] = []
-        P.solve_ode(
+        Int.solve_ode(
             f, np.array([1.0]), 20 * dt, dt, "implicit", jac=jac, on_step=lambda t, y: decay.append(y[0])
         )
         assert all(0.0 < b < a for a, b in zip([1.0] + decay, decay))
@@ -71,7 +98,7 @@ def test_explicit_euler_stability_threshold_and_implicit_decay(k: float) -> None
 
 def test_spring_mass_oscillator_period_from_zero_crossings() -> None:
     # two unit masses on a spring of k = 20 oscillate with the reduced mass m = 0.5
-    field = P.ForceField([P.springs([[0, 1]], 20.0, 1.0)], [1.0, 1.0])
+    field = Fo.ForceField([Fo.springs([[0, 1]], 20.0, 1.0)], [1.0, 1.0])
     x0 = np.array([[0.0, 0.0, 0.0], [1.1, 0.0, 0.0]])
     times, stretch = [], []
 
@@ -79,7 +106,7 @@ def test_spring_mass_oscillator_period_from_zero_crossings() -> None:
         times.append(t)
         stretch.append(x[1, 0] - x[0, 0] - 1.0)
 
-    P.integrate((x0, np.zeros((2, 3))), field, "rk4", 2e-3, 4.0, record)
+    Int.integrate((x0, np.zeros((2, 3))), field, "rk4", 2e-3, 4.0, record)
     t, s = np.array(times), np.array(stretch)
     up = np.flatnonzero((s[:-1] < 0.0) & (s[1:] >= 0.0))
     crossings = t[up] + (t[up + 1] - t[up]) * (-s[up]) / (s[up + 1] - s[up])
@@ -91,12 +118,12 @@ def test_spring_mass_oscillator_period_from_zero_crossings() -> None:
 
 def test_kepler_orbit_period_energy_and_rk4_drift() -> None:
     # two bodies of 0.5 (G M = 1), relative orbit a = 1, e = 0.5, starting at perihelion
-    gravity = P.NBodyGravity(G=1.0)
+    gravity = Fo.NBodyGravity(G=1.0)
     m = np.array([0.5, 0.5])
     vp = math.sqrt(3.0)  # sqrt(GM (1 + e) / (a (1 - e)))
     x0 = np.array([[-0.25, 0.0, 0.0], [0.25, 0.0, 0.0]])
     v0 = np.array([[0.0, -vp / 2, 0.0], [0.0, vp / 2, 0.0]])
-    field = P.ForceField([gravity], m)
+    field = Fo.ForceField([gravity], m)
 
     def energy(x: np.ndarray, v: np.ndarray) -> float:
         return 0.5 * float(np.sum(m[:, None] * v * v)) + gravity.potential_energy(x, m)
@@ -104,7 +131,7 @@ def test_kepler_orbit_period_energy_and_rk4_drift() -> None:
     assert energy(x0, v0) == pytest.approx(-0.125, abs=1e-15)
     period = 2.0 * math.pi
     rel_y: list[tuple[float, float]] = []
-    x1, v1 = P.integrate(
+    x1, v1 = Int.integrate(
         (x0, v0),
         field,
         "rk4",
@@ -123,24 +150,24 @@ def test_kepler_orbit_period_energy_and_rk4_drift() -> None:
 
 
 def test_implicit_step_is_stable_where_explicit_euler_grows() -> None:
-    field = P.ForceField([P.springs([[0, 1]], 1000.0, 1.0)], [1.0, 1.0])
+    field = Fo.ForceField([Fo.springs([[0, 1]], 1000.0, 1.0)], [1.0, 1.0])
     x0 = np.array([[0.0, 0.0, 0.0], [1.2, 0.0, 0.0]])
 
     def amplitude(integrator: str) -> float:
-        x, _ = P.integrate((x0, np.zeros((2, 3))), field, integrator, 0.1, 5.0)
+        x, _ = Int.integrate((x0, np.zeros((2, 3))), field, integrator, 0.1, 5.0)
         return abs(x[1, 0] - x[0, 0] - 1.0)
 
     assert amplitude("euler") > 1e6
     assert amplitude("implicit") < 0.2
     with pytest.raises(ValueError, match="ForceField"):
-        P.integrate((x0, np.zeros((2, 3))), lambda t, x, v: -x, "implicit", 0.1, 1.0)
+        Int.integrate((x0, np.zeros((2, 3))), lambda t, x, v: -x, "implicit", 0.1, 1.0)
 
 
 def test_velocity_verlet_conserves_the_modified_oscillator_energy_exactly() -> None:
     # for x'' = -x, velocity Verlet conserves v^2/2 + (1 - h^2/4) x^2/2 exactly (no drift)
     h = 0.05
     x0, v0 = np.array([[1.0, 0.0, 0.0]]), np.zeros((1, 3))
-    x1, v1 = P.integrate((x0, v0), lambda t, x, v: -x, "verlet", h, 200.0)
+    x1, v1 = Int.integrate((x0, v0), lambda t, x, v: -x, "verlet", h, 200.0)
     modified = 0.5 * v1[0, 0] ** 2 + 0.5 * (1 - h * h / 4) * x1[0, 0] ** 2
     assert abs(modified - 0.5 * (1 - h * h / 4)) < 1e-13
 
@@ -162,7 +189,7 @@ def _numeric_jacobian(fn, x: np.ndarray, eps: float = 1e-6) -> np.ndarray:
     return jac
 
 
-def _dense(blocks: list[P.BlockJacobian], n: int, which: str) -> np.ndarray:
+def _dense(blocks: list[Int.BlockJacobian], n: int, which: str) -> np.ndarray:
     out = np.zeros((3 * n, 3 * n))
     for blk in blocks:
         mat = getattr(blk, which)
@@ -176,19 +203,19 @@ def test_spring_and_attractor_jacobians_match_finite_differences() -> None:
     x = rng.normal(size=(4, 3))
     v = rng.normal(size=(4, 3))
     m = np.array([1.0, 2.0, 0.5, 3.0])
-    spr = P.springs([[0, 1], [1, 2], [2, 3]], [10.0, 20.0, 5.0], 0.1, [0.3, 0.0, 1.0])  # all stretched
-    att = P.Attractor((0.2, 0.1, -0.3), 2.0, softening=0.1)
+    spr = Fo.springs([[0, 1], [1, 2], [2, 3]], [10.0, 20.0, 5.0], 0.1, [0.3, 0.0, 1.0])  # all stretched
+    att = Fo.Attractor((0.2, 0.1, -0.3), 2.0, softening=0.1)
     still = np.zeros_like(
         v
     )  # the x-derivative of the damping term is neglected (Baraff-Witkin): test at v = 0
     for force in (spr, att):
-        field = P.ForceField([force], m)
+        field = Fo.ForceField([force], m)
         fx = lambda xx: field.force(0.0, xx, still)  # noqa: E731
         fv = lambda vv: field.force(0.0, x, vv)  # noqa: E731
         np.testing.assert_allclose(
             _dense(force.jacobian(0.0, x, still, m), 4, "dfdx"), _numeric_jacobian(fx, x), atol=1e-6
         )
-        if isinstance(force, P.Springs):
+        if isinstance(force, Fo.Springs):
             np.testing.assert_allclose(
                 _dense(force.jacobian(0.0, x, v, m), 4, "dfdv"), _numeric_jacobian(fv, v), atol=1e-6
             )
@@ -196,7 +223,7 @@ def test_spring_and_attractor_jacobians_match_finite_differences() -> None:
 
 def test_turbulence_is_divergence_free_with_the_requested_rms() -> None:
     rng = np.random.default_rng(7)
-    turb = P.turbulence(0.5, 2.0, rng, modes=16)
+    turb = Fo.turbulence(0.5, 2.0, rng, modes=16)
     pts = rng.uniform(-5.0, 5.0, size=(200, 3))
     eps = 1e-5
     div = np.zeros(len(pts))
@@ -212,7 +239,7 @@ def test_turbulence_is_divergence_free_with_the_requested_rms() -> None:
 
 
 def test_vortex_is_tangential_with_peak_strength_at_its_radius() -> None:
-    vortex = P.Vortex(center=(1.0, 0.0, 2.0), axis=(0.0, 1.0, 0.0), strength=3.0, radius=0.5)
+    vortex = Fo.Vortex(center=(1.0, 0.0, 2.0), axis=(0.0, 1.0, 0.0), strength=3.0, radius=0.5)
     x = np.array([[1.5, 0.7, 2.0], [1.0, -2.0, 2.5], [1.0, 0.0, 4.0]])
     a = np.zeros_like(x)
     vortex.accumulate(0.0, x, np.zeros_like(x), np.ones(3), np.ones(3), a)
@@ -226,10 +253,10 @@ def test_vortex_is_tangential_with_peak_strength_at_its_radius() -> None:
 def test_affine_forces_fold_into_one_evaluation_with_the_right_values() -> None:
     m = np.array([1.0, 2.0, 4.0])
     v = np.array([[1.0, 0.0, 0.0], [0.0, 2.0, 0.0], [0.0, 0.0, -3.0]])
-    field = P.ForceField([P.Gravity((0.0, -G, 0.0)), P.Drag(0.5), P.Wind((2.0, 0.0, 0.0), 0.25)], m)
+    field = Fo.ForceField([Fo.Gravity((0.0, -G, 0.0)), Fo.Drag(0.5), Fo.Wind((2.0, 0.0, 0.0), 0.25)], m)
     expected = np.array([0.0, -G, 0.0]) + (-0.5 * v + 0.25 * (np.array([2.0, 0.0, 0.0]) - v)) / m[:, None]
     np.testing.assert_allclose(field(0.0, np.zeros((3, 3)), v), expected, rtol=1e-15)
-    big = P.ForceField([P.Gravity((0.0, -G, 0.0)), P.Drag(0.1)], np.full(5000, 2.0))
+    big = Fo.ForceField([Fo.Gravity((0.0, -G, 0.0)), Fo.Drag(0.1)], np.full(5000, 2.0))
     vb = np.random.default_rng(0).normal(size=(5000, 3))
     np.testing.assert_allclose(big(0.0, vb, vb), np.array([0.0, -G, 0.0]) - 0.05 * vb, rtol=1e-14)
 
@@ -240,7 +267,7 @@ def test_affine_forces_fold_into_one_evaluation_with_the_right_values() -> None:
 
 
 def test_1d_elastic_collision_gives_minus_two_and_two() -> None:
-    v = P.collide_particles(
+    v = Co.collide_particles(
         [[0.0, 0.0, 0.0], [0.9, 0.0, 0.0]], [[4.0, 0.0, 0.0], [0.0, 0.0, 0.0]], [1.0, 3.0], 0.5
     )
     np.testing.assert_allclose(v, [[-2.0, 0.0, 0.0], [2.0, 0.0, 0.0]], atol=1e-15)
@@ -260,7 +287,7 @@ def test_oblique_3d_collisions_conserve_momentum_and_energy() -> None:
     flip = np.einsum("ij,ij->i", rel, offset) < 0.0  # make every pair approach
     v[n_pairs:][flip] += 2.0 * rel[flip]
     m = rng.uniform(0.2, 5.0, size=2 * n_pairs)
-    v1 = P.collide_particles(x, v, m, 0.5)
+    v1 = Co.collide_particles(x, v, m, 0.5)
     p0, p1 = m @ v, m @ v1
     e0, e1 = 0.5 * m @ np.sum(v * v, axis=1), 0.5 * m @ np.sum(v1 * v1, axis=1)
     assert np.linalg.norm(p1 - p0) <= 1e-12 * float(np.sum(m * np.linalg.norm(v, axis=1)))
@@ -271,7 +298,7 @@ def test_oblique_3d_collisions_conserve_momentum_and_energy() -> None:
 
 
 def test_restitution_scales_the_normal_relative_velocity() -> None:
-    v = P.collide_particles(
+    v = Co.collide_particles(
         [[0, 0, 0], [0.5, 0.5, 0]], [[1.0, 1.0, 0.0], [-1.0, 0.0, 0.0]], [2.0, 1.0], 0.5, 0.25
     )
     n = np.array([1.0, 1.0, 0.0]) / math.sqrt(2.0)
@@ -283,21 +310,16 @@ def test_restitution_scales_the_normal_relative_velocity() -> None:
 @pytest.mark.parametrize("integrator", ["rk4", "verlet", "midpoint", "rk45"])
 def test_ball_bounce_apex_heights_scale_by_restitution_squared(integrator: str) -> None:
     c = 0.7
-    spec = P.ParticleSystemSpec(
-        emitters=(P.EmitterSpec(shape="point", params={"center": (0.0, 1.0, 0.0)}, count=1),),
-        forces=(P.Gravity((0.0, -G, 0.0)),),
-        colliders=(P.PlaneCollider((0.0, 1.0, 0.0), 0.0, restitution=c),),
+    system = _system(
+        [P.ParticleKind(0, 0, "point", {"center": (0.0, 1.0, 0.0)}, count=1)],
+        forces=[Fo.Gravity((0.0, -G, 0.0))],
+        colliders=[Co.PlaneCollider((0.0, 1.0, 0.0), 0.0, restitution=c)],
         integrator=integrator,
         dt=1 / 240,
         duration=2.5,
     )
     samples: list[tuple[float, float]] = []
-    P.simulate(
-        spec,
-        np.random.default_rng(0),
-        max_particles=1,
-        on_step=lambda t, x, v: samples.append((x[0, 1], v[0, 1])),
-    )
+    _run(system, 0, 1, on_step=lambda t, x, v: samples.append((x[0, 1], v[0, 1])))
     y, vy = np.array(samples).T
     apex = y + vy * vy / (2 * G)  # ballistic apex of the current flight
     rebound = np.flatnonzero((vy[:-1] < 0.0) & (vy[1:] >= 0.0)) + 1
@@ -310,46 +332,39 @@ def test_ball_bounce_apex_heights_scale_by_restitution_squared(integrator: str) 
 
 def test_plane_impact_friction_and_time_of_impact() -> None:
     # no gravity: straight flight into the plane y = 0 at 45 degrees
-    plane = P.PlaneCollider((0.0, 1.0, 0.0), 0.0, restitution=0.5, friction=0.2)
+    plane = Co.PlaneCollider((0.0, 1.0, 0.0), 0.0, restitution=0.5, friction=0.2)
     x0, v0 = np.array([[0.0, 1.0, 0.0]]), np.array([[2.0, -2.0, 0.0]])
     dt = 0.75
     x1, v1 = x0 + v0 * dt, v0.copy()
-    P.resolve_collisions([plane], x0, v0, x1, v1, dt)
+    Co.resolve_collisions([plane], x0, v0, x1, v1, dt)
     vt = 2.0 - 0.2 * (1.0 + 0.5) * 2.0  # Coulomb: tangential loses mu |dv_n|
     np.testing.assert_allclose(v1, [[vt, 1.0, 0.0]], atol=1e-14)
     np.testing.assert_allclose(x1, [[1.0 + vt * 0.25, 0.25, 0.0]], atol=1e-14)  # hit at t = 0.5
 
 
 def test_sphere_collider_outside_and_inside() -> None:
-    ball = P.SphereCollider((0.0, 0.0, 0.0), 1.0)
+    ball = Co.SphereCollider((0.0, 0.0, 0.0), 1.0)
     x0, v0 = np.array([[0.0, 2.0, 0.0]]), np.array([[0.0, -10.0, 0.0]])
     x1, v1 = x0 + 0.15 * v0, v0.copy()
-    P.resolve_collisions([ball], x0, v0, x1, v1, 0.15)
+    Co.resolve_collisions([ball], x0, v0, x1, v1, 0.15)
     np.testing.assert_allclose(x1, [[0.0, 1.5, 0.0]], atol=1e-12)
     np.testing.assert_allclose(v1, [[0.0, 10.0, 0.0]], atol=1e-12)
-    bowl = P.SphereCollider((0.0, 0.0, 0.0), 1.0, inside=True, restitution=1.0)
+    bowl = Co.SphereCollider((0.0, 0.0, 0.0), 1.0, inside=True, restitution=1.0)
     x0, v0 = np.array([[0.0, 0.0, 0.0]]), np.array([[0.0, 0.0, 4.0]])
     x1, v1 = x0 + 0.5 * v0, v0.copy()
-    P.resolve_collisions([bowl], x0, v0, x1, v1, 0.5)
+    Co.resolve_collisions([bowl], x0, v0, x1, v1, 0.5)
     np.testing.assert_allclose(x1, [[0.0, 0.0, 0.0]], atol=1e-12)  # out to the wall at 0.25 s and back
     np.testing.assert_allclose(v1, [[0.0, 0.0, -4.0]], atol=1e-12)
 
 
 def test_kill_collider_removes_particles() -> None:
-    spec = P.ParticleSystemSpec(
-        emitters=(
-            P.EmitterSpec(shape="box", params={"center": (0.0, 1.0, 0.0), "size": (1.0, 0.2, 1.0)}, count=50),
-        ),
-        forces=(P.Gravity((0.0, -G, 0.0)),),
-        colliders=(P.PlaneCollider((0.0, 1.0, 0.0), 0.0, kill=True),),
-        integrator="rk4",
-        dt=1 / 120,
-        duration=0.3,
-    )
-    short = P.simulate(spec, np.random.default_rng(1), max_particles=100)
-    assert short.positions.shape == (50, 3)  # not yet fallen 0.9 m: t = sqrt(1.8 / g) = 0.43 s
-    done = P.simulate(dataclasses.replace(spec, duration=0.6), np.random.default_rng(1), max_particles=100)
-    assert done.positions.shape == (0, 3)
+    box = P.ParticleKind(0, 0, "box", {"center": (0.0, 1.0, 0.0), "size": (1.0, 0.2, 1.0)}, count=50)
+    parts = dict(forces=[Fo.Gravity((0.0, -G, 0.0))],
+                 colliders=[Co.PlaneCollider((0.0, 1.0, 0.0), 0.0, kill=True)], dt=1 / 120)
+    short = _run(_system([box], duration=0.3, **parts), 1, 100)
+    assert short.x.shape == (50, 3)  # not yet fallen 0.9 m: t = sqrt(1.8 / g) = 0.43 s
+    done = _run(_system([box], duration=0.6, **parts), 1, 100)
+    assert done.x.shape == (0, 3) and done.died == 50 and done.born == 50
 
 
 # ---------------------------------------------------------------------------------------------
@@ -423,131 +438,155 @@ def test_unknown_shape_and_bad_parameters_raise() -> None:
 # ---------------------------------------------------------------------------------------------
 
 
-def _fountain(**overrides) -> P.ParticleSystemSpec:
-    emitter = P.EmitterSpec(
-        shape="disc",
-        params={"center": (0, 0, 0), "radius": 0.05, "normal": (0, 1, 0)},
+def _fountain(**overrides) -> P.ParticleSystem:
+    emitter = P.ParticleKind(
+        0, 0, "disc", {"center": (0, 0, 0), "radius": 0.05, "normal": (0, 1, 0)},
+        cone=((0.0, 1.0, 0.0), 10.0),
         rate=2000.0,
-        lifetime=0.4,
-        lifetime_spread=0.1,
-        speed=4.0,
-        speed_spread=0.4,
-        cone_axis=(0.0, 1.0, 0.0),
-        cone_angle_deg=10.0,
-        mass=0.01,
-        size=P.Keyframes(np.array([0.0, 1.0]), np.array([1.0, 0.0])),
+        lifetime=_spread(0.4, 0.1),
+        speed=_spread(4.0, 0.4),
+        mass=_const(0.01),
     )
     base = dict(
-        emitters=(emitter,),
-        forces=(P.Gravity((0, -G, 0)), P.Drag(0.001)),
-        colliders=(P.PlaneCollider((0, 1, 0), 0.0, restitution=0.4, friction=0.3),),
+        forces=[Fo.Gravity((0, -G, 0)), Fo.Drag(0.001)],
+        colliders=[Co.PlaneCollider((0, 1, 0), 0.0, restitution=0.4, friction=0.3)],
         integrator="rk4",
         dt=1 / 240,
         duration=0.5,
-        trail_length=4,
+        trail_stride=1,
+        trail_samples=4,
     )
     base.update(overrides)
-    return P.ParticleSystemSpec(**base)
+    return _system([emitter], **base)
 
 
 def test_simulate_is_deterministic_and_keeps_lifetimes() -> None:
-    a = P.simulate(_fountain(), np.random.default_rng(42), max_particles=5000)
-    b = P.simulate(_fountain(), np.random.default_rng(42), max_particles=5000)
-    np.testing.assert_array_equal(a.positions, b.positions)
+    a = _run(_fountain(), 42, 5000)
+    b = _run(_fountain(), 42, 5000)
+    np.testing.assert_array_equal(a.x, b.x)
     np.testing.assert_array_equal(a.ids, b.ids)
-    assert a.time == pytest.approx(0.5)
-    assert np.all(a.ages < a.lifetimes) and np.all(np.diff(a.ids) > 0)
+    assert a.time == pytest.approx(0.5) and a.steps == 120
+    assert np.all(a.age < a.life) and np.all(np.diff(a.ids) > 0)
     # steady state: alive ~ rate * mean lifetime; births in the last 0.4 s all still alive or dying
     assert 0.2 * 2000 * 0.4 < len(a.ids) < 2000 * 0.5
-    assert np.all(a.positions[:, 1] >= 0.0)
-    np.testing.assert_allclose(a.sizes, 1.0 - a.ages / a.lifetimes)
-    assert a.trail is not None and a.trail.shape == (4, len(a.ids), 3)
-    np.testing.assert_array_equal(a.trail[-1], a.positions)
+    assert a.born == len(a.ids) + a.died
+    assert np.all(a.x[:, 1] >= 0.0)
+    np.testing.assert_allclose(a.m, 0.01)
+    steps_lived = np.round(a.age * 240.0)
+    np.testing.assert_array_equal(a.age, steps_lived * (0.5 / 120))   # age = steps · h exactly
+    # trails: the last 4 steps, and a birth row before them; the newest row is the state
+    assert a.trail is not None and a.trail.shape == (5, len(a.ids), 3)
+    np.testing.assert_array_equal(a.trail[-1], a.x)
+
+
+def test_keyframes_interpolate_over_life() -> None:
+    size = P.Keyframes(np.array([0.0, 0.5, 1.0]), np.array([1.0, 3.0, 0.0]))
+    np.testing.assert_allclose(size.at(np.array([0.0, 0.25, 0.5, 0.75, 1.0])),
+                               [1.0, 2.0, 3.0, 1.5, 0.0])
+    colour = P.Keyframes(np.array([0.0, 1.0]), np.array([[1.0, 0.0, 0.0], [0.0, 0.0, 1.0]]))
+    np.testing.assert_allclose(colour.at(np.array([0.25])), [[0.75, 0.0, 0.25]])
+    with pytest.raises(ValueError, match="increase"):
+        P.Keyframes(np.array([0.5, 0.2]), np.array([1.0, 0.0]))
 
 
 def test_simulate_refuses_too_many_particles() -> None:
-    with pytest.raises(ValueError, match="max_particles"):
-        P.simulate(_fountain(), np.random.default_rng(0), max_particles=100)
+    with pytest.raises(P.SimulationError, match="more than the limit of 100") as err:
+        _run(_fountain(), 0, 100)
+    assert err.value.reason == "limit" and err.value.predicted > 900
 
 
 def test_sub_emitters_fire_on_death_with_inherited_velocity() -> None:
-    rocket = P.EmitterSpec(
-        shape="point",
-        params={"center": (0, 0, 0)},
-        count=5,
-        lifetime=0.5,
-        speed=10.0,
-        cone_axis=(0, 1, 0),
-        cone_angle_deg=0.0,
-        on_death=P.SubEmitterSpec(count=12, speed=0.0, lifetime=10.0, inherit_velocity=1.0),
-    )
-    spec = P.ParticleSystemSpec(emitters=(rocket,), integrator="rk4", dt=0.01, duration=0.7)
-    state = P.simulate(spec, np.random.default_rng(3), max_particles=100)
-    assert np.all(state.generation == 1) and len(state.ids) == 60
-    np.testing.assert_allclose(state.velocities, np.broadcast_to([0.0, 10.0, 0.0], (60, 3)), atol=1e-12)
-    np.testing.assert_allclose(state.positions[:, 1], 10.0 * 0.7, atol=1e-9)  # no forces: straight flight
-    with pytest.raises(ValueError, match="max_particles"):
-        P.simulate(spec, np.random.default_rng(3), max_particles=64)
+    rocket = P.ParticleKind(0, 0, "point", {"center": (0, 0, 0)}, cone=((0, 1, 0), 0.0), count=5,
+                            lifetime=_const(0.5), speed=_const(10.0), children=[1])
+    sparks = P.ParticleKind(0, 1, count=12, lifetime=_const(10.0), inherit=1.0, trigger="death")
+    system = _system([rocket, sparks], integrator="rk4", dt=0.01, duration=0.7)
+    state = _run(system, 3, 100)
+    assert np.all(state.kind == 1) and len(state.ids) == 60 and state.died == 5
+    np.testing.assert_allclose(state.v, np.broadcast_to([0.0, 10.0, 0.0], (60, 3)), atol=1e-12)
+    np.testing.assert_allclose(state.x[:, 1], 10.0 * 0.7, atol=1e-9)  # no forces: straight flight
+    with pytest.raises(P.SimulationError, match="more than the limit"):
+        _run(system, 3, 64)
+
+
+def test_sub_emitters_on_hit_fire_only_for_particles_a_collider_killed() -> None:
+    # two drops fall from 1 m at 2 m/s; one lives 0.2 s (dies in the air), the other hits a
+    # killing floor at t = 0.5 s
+    drop = P.ParticleKind(0, 0, "box", {"center": (0, 1, 0), "size": (0, 0, 0)}, count=2,
+                          velocity=_const((0.0, -2.0, 0.0)),
+                          lifetime=lambda n, rng: np.array([0.2, 5.0]), children=[1])
+    splash = P.ParticleKind(0, 1, count=3, lifetime=_const(10.0), trigger="hit")
+    system = _system([drop, splash], colliders=[Co.PlaneCollider((0, 1, 0), 0.0, kill=True)],
+                     dt=0.01, duration=1.0)
+    state = _run(system, 4, 100)
+    assert state.died == 2 and len(state.ids) == 3 and np.all(state.kind == 1)
+    np.testing.assert_allclose(state.x[:, 1], 0.0, atol=1e-9)   # born where the drop hit
 
 
 def test_self_collision_in_the_driver_conserves_momentum() -> None:
-    emitter = P.EmitterSpec(
-        shape="box", params={"center": (0, 0, 0), "size": (0.6, 0.6, 0.6)}, count=200, speed=1.0
-    )
-    spec = P.ParticleSystemSpec(
-        emitters=(emitter,),
-        integrator="verlet",
-        dt=0.01,
-        duration=0.2,
-        self_collision=P.SelfCollision(radius=0.03, restitution=1.0),
-    )
+    emitter = P.ParticleKind(0, 0, "box", {"center": (0, 0, 0), "size": (0.6, 0.6, 0.6)},
+                             count=200, speed=_const(1.0))
     momenta: list[np.ndarray] = []
-    hit = P.simulate(
-        spec, np.random.default_rng(12), max_particles=500, on_step=lambda t, x, v: momenta.append(v.sum(0))
-    )
+    hit = _run(_system([emitter], integrator="verlet", dt=0.01, duration=0.2,
+                       colliders=P.Colliders([], self_radius=0.03, self_restitution=1.0)),
+               12, 500, on_step=lambda t, x, v: momenta.append(v.sum(0)))
     np.testing.assert_allclose(momenta[-1], momenta[0], atol=1e-12)
-    free = P.simulate(
-        dataclasses.replace(spec, self_collision=None), np.random.default_rng(12), max_particles=500
-    )
-    assert not np.allclose(hit.velocities, free.velocities)  # collisions did happen
-    speed2 = lambda s: float(np.sum(s.velocities**2))  # noqa: E731
+    free = _run(_system([emitter], integrator="verlet", dt=0.01, duration=0.2), 12, 500)
+    assert not np.allclose(hit.v, free.v)  # collisions did happen
+    speed2 = lambda s: float(np.sum(s.v**2))  # noqa: E731
     assert speed2(hit) == pytest.approx(speed2(free), rel=1e-12)  # elastic, equal masses: energy kept
 
 
-def test_bad_emitter_specs_raise() -> None:
-    rng = np.random.default_rng(0)
-    bad_param = P.EmitterSpec(shape="sphere", params={"radius": 1.0, "colour": 2}, count=1)
-    with pytest.raises(ValueError, match="unknown emitter parameter 'colour'"):
-        P.simulate(P.ParticleSystemSpec(emitters=(bad_param,)), rng, max_particles=10)
-    bad_life = P.EmitterSpec(count=1, lifetime=1.0, lifetime_spread=1.5)
-    with pytest.raises(ValueError, match="lifetime spread"):
-        P.simulate(P.ParticleSystemSpec(emitters=(bad_life,)), rng, max_particles=10)
+def test_pinned_particles_stay_where_they_were_born() -> None:
+    emitter = P.ParticleKind(0, 0, "box", {"size": (1.0, 1.0, 1.0)}, count=3,
+                             velocity=_const((1.0, 0.0, 0.0)))
+    system = _system([emitter], forces=[Fo.Gravity((0, -G, 0))], dt=0.01, duration=0.5,
+                     pins=np.array([1], dtype=np.int64))
+    first = _run(dataclasses.replace(system, steps=1), 6, 10)
+    state = _run(system, 6, 10)
+    np.testing.assert_array_equal(state.x[1], first.x[1])
+    np.testing.assert_array_equal(state.v[1], 0.0)
+    np.testing.assert_allclose(state.v[[0, 2]], [[1.0, -G * 0.5, 0.0]] * 2, rtol=1e-12)
+    with pytest.raises(P.SimulationError, match="pin: particle 3 is never born"):
+        _run(dataclasses.replace(system, pins=np.array([3], dtype=np.int64)), 6, 10)
+
+
+def test_bad_emitters_and_integrators_raise() -> None:
+    bad_param = P.ParticleKind(0, 0, "sphere", {"radius": 1.0, "colour": 2}, count=1)
+    with pytest.raises(P.SimulationError, match="unknown emitter parameter 'colour'") as err:
+        _run(_system([bad_param]), 0, 10)
+    assert err.value.reason == "emit" and err.value.kind == 0
+    bad_radius = P.ParticleKind(0, 0, "sphere", {"radius": -1.0}, count=1)
+    with pytest.raises(P.SimulationError, match="radius must be > 0") as err:
+        _run(_system([bad_radius]), 0, 10)
+    assert err.value.reason == "emit" and err.value.kind == 0
     with pytest.raises(ValueError, match="unknown integrator"):
-        P.simulate(
-            P.ParticleSystemSpec(emitters=(P.EmitterSpec(count=1),), integrator="leapfrog"),
-            rng,
-            max_particles=10,
-        )
+        Int.integrate((np.zeros((1, 3)), np.zeros((1, 3))), lambda t, x, v: x, "leapfrog", 0.1, 1.0)
 
 
 def test_springs_between_particle_ids_in_the_implicit_driver() -> None:
     # two particles tied by a damped spring (ids 0 and 1): momentum is conserved by the implicit
     # solve (spring blocks sum to zero) and the pair settles at the rest length
-    emitter = P.EmitterSpec(
-        shape="box", params={"size": (1.0, 1.0, 1.0)}, count=2, velocity=(1.0, 0.0, 0.0), mass=0.5
-    )
-    spring = P.springs([[0, 1]], 50.0, 0.3, 2.0)
-    spec = P.ParticleSystemSpec(
-        emitters=(emitter,), forces=(spring,), integrator="implicit", dt=0.01, duration=3.0
-    )
+    emitter = P.ParticleKind(0, 0, "box", {"size": (1.0, 1.0, 1.0)}, count=2,
+                             velocity=_const((1.0, 0.0, 0.0)), mass=_const(0.5))
+    spring = Fo.IdSprings(np.array([[0, 1]]), np.array([50.0]), np.array([0.3]), np.array([2.0]))
+    system = _system([emitter], forces=[spring], integrator="implicit", dt=0.01, duration=3.0)
     momenta: list[np.ndarray] = []
-    state = P.simulate(
-        spec,
-        np.random.default_rng(5),
-        max_particles=2,
-        on_step=lambda t, x, v: momenta.append(0.5 * v.sum(0)),
-    )
+    state = _run(system, 5, 2, on_step=lambda t, x, v: momenta.append(0.5 * v.sum(0)))
     np.testing.assert_allclose(momenta[-1], [1.0, 0.0, 0.0], atol=1e-9)
-    assert np.linalg.norm(state.positions[1] - state.positions[0]) == pytest.approx(0.3, abs=1e-3)
+    assert np.linalg.norm(state.x[1] - state.x[0]) == pytest.approx(0.3, abs=1e-3)
+    far = Fo.IdSprings(np.array([[0, 2]]), np.array([50.0]), np.array([0.3]), np.array([2.0]))
+    with pytest.raises(P.SimulationError, match="particle 2 is never born") as err:
+        _run(dataclasses.replace(system, forces=[far]), 5, 2)
+    assert err.value.force == 0
 
 
+def test_a_nan_rest_length_is_measured_when_both_particles_are_alive() -> None:
+    emitter = P.ParticleKind(0, 0, "box", {"size": (2.0, 2.0, 2.0)}, count=2)
+    spring = Fo.IdSprings(np.array([[0, 1]]), np.array([50.0]), np.array([np.nan]), np.array([0.0]))
+    system = _system([emitter], forces=[spring], dt=0.01, duration=1.0)
+    sim = P.Simulation(system, np.random.default_rng(8), 2)
+    first = sim.run(stop=1)
+    d0 = float(np.linalg.norm(first.x[1] - first.x[0]))
+    end = P.Simulation(system, np.random.default_rng(8), 2).run()
+    assert float(np.linalg.norm(end.x[1] - end.x[0])) == pytest.approx(d0, rel=1e-9)  # at rest
+    assert np.isnan(spring.rest[0])       # the system's spring is not changed by a run

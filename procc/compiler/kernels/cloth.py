@@ -18,7 +18,7 @@ mesh vertex ``k``; it is pinned by vertex index (``pin_vertices``).
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from enum import Enum
 from typing import Union
@@ -31,15 +31,12 @@ from scipy.ndimage import maximum_filter
 from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
-from procc.compiler.kernels._checks import nonneg, positive, unit3, vec3
+from procc.compiler.kernels.arrays import FloatArray, IntArray, nonneg, positive, unit3, vec3
+from procc.compiler.kernels.collide import matching
+from procc.compiler.kernels.forces import spring_blocks
 from procc.compiler.kernels.heightfield import HeightfieldCollider
+from procc.compiler.kernels.integrate import solve_spd
 from procc.compiler.kernels.neighbours import neighbour_pairs
-
-from procc.compiler.kernels.particles import _matching, solve_spd, spring_blocks
-
-FloatArray = npt.NDArray[np.float64]
-IntArray = npt.NDArray[np.int64]
-Vec3 = Union[Sequence[float], FloatArray]
 
 _TINY = 1e-300
 _DIRECT_LIMIT = 20_000  # constraint count up to which the stretch projection uses a direct solve
@@ -425,7 +422,7 @@ def _matchings(pairs: IntArray, n: int) -> list[IntArray]:
         cand = remaining
         cand = cand[np.argsort(rank[cand])]
         while cand.size:
-            win = _matching(pairs[cand], n)     # lowest rank at both of its ends
+            win = matching(pairs[cand], n)     # lowest rank at both of its ends
             chosen.append(cand[win])
             taken[pairs[cand[win], 0]] = True
             taken[pairs[cand[win], 1]] = True

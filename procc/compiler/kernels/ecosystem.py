@@ -33,9 +33,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.spatial import cKDTree
 
-FloatArray = NDArray[np.float64]
-IntArray = NDArray[np.int64]
-BoolArray = NDArray[np.bool_]
+from procc.compiler.kernels.arrays import BoolArray, FloatArray, IntArray
 
 #: A vectorised field over the ground plane: ``f(x (N,), z (N,)) -> (N,)`` (or a scalar).
 FieldFn = Callable[[FloatArray, FloatArray], ArrayLike]

@@ -40,6 +40,8 @@ from fractions import Fraction
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from procc.compiler.kernels.arrays import ComplexArray, FloatArray
+
 __all__ = [
     "Palette",
     "apply_palette",
@@ -52,8 +54,6 @@ __all__ = [
     "pixel_grid",
 ]
 
-FloatArray = NDArray[np.float64]
-ComplexArray = NDArray[np.complex128]
 
 _POOL = 1 << 14  # active points: z, c and saved z (3 x 256 KiB) stay in L2
 _BAND = 1 << 17  # pixels per band of rows for the first, short blocks

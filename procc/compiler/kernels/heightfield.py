@@ -4,8 +4,8 @@ The surface is ``y = center.y + h(x, z)`` with ``h`` the bilinear interpolation 
 of heights (row = z, column = x) spanning ``center.x ± size_x / 2`` and ``center.z ± size_z / 2``,
 continued outside that rectangle at the border height (clamped), exactly like
 :class:`procc.compiler.gen_terrain.TerrainSampler`.  Free space is above the surface.  The
-collider follows the ``Collider`` protocol of :mod:`procc.compiler.kernels.particles`, so it is
-used through :func:`procc.compiler.kernels.particles.resolve_collisions` like a plane or a sphere.
+collider follows the ``Collider`` protocol of :mod:`procc.compiler.kernels.collide`, so it is
+used through :func:`procc.compiler.kernels.collide.resolve_collisions` like a plane or a sphere.
 """
 
 from __future__ import annotations
@@ -16,12 +16,8 @@ from typing import Protocol
 import numpy as np
 import numpy.typing as npt
 
-from procc.compiler.kernels._checks import finite, positive, vec3
-from procc.compiler.kernels.particles import _check_response
-
-FloatArray = npt.NDArray[np.float64]
-IntArray = npt.NDArray[np.int64]
-BoolArray = npt.NDArray[np.bool_]
+from procc.compiler.kernels.arrays import BoolArray, FloatArray, IntArray, finite, positive, vec3
+from procc.compiler.kernels.collide import check_response
 
 _MAX_SAMPLES_LIMIT = 65_536
 """Upper bound accepted for ``max_samples`` (memory is O(N) regardless; this bounds time)."""
@@ -142,7 +138,7 @@ class HeightfieldCollider:
         object.__setattr__(self, "size_x", positive("heightfield size x", self.size_x))
         object.__setattr__(self, "size_z", positive("heightfield size z", self.size_z))
         object.__setattr__(self, "center", tuple(float(c) for c in vec3("heightfield center", self.center)))
-        _check_response(self.restitution, self.friction)
+        check_response(self.restitution, self.friction)
         object.__setattr__(self, "restitution", float(self.restitution))
         object.__setattr__(self, "friction", float(self.friction))
         if not isinstance(self.kill, (bool, np.bool_)):

@@ -14,6 +14,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from procc.compiler.kernels.arrays import FloatArray, IntArray
+
 __all__ = [
     "box_cells",
     "box_counting_dimension",
@@ -34,8 +36,6 @@ __all__ = [
     "transform_points",
 ]
 
-FloatArray = NDArray[np.float64]
-IntArray = NDArray[np.int64]
 
 _GOLDEN = (math.sqrt(5.0) - 1.0) / 2.0  # irrational grid offsets for box counting
 _SIMILARITY_TOL = 1e-9

@@ -7,11 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
-from procc.compiler.kernels._checks import points3, positive
-
-FloatArray = npt.NDArray[np.float64]
-IntArray = npt.NDArray[np.int64]
-BoolArray = npt.NDArray[np.bool_]
+from procc.compiler.kernels.arrays import BoolArray, FloatArray, IntArray, points3, positive
 
 _K_MAX = 8
 """Most fine x cells per radius with a dense table: runs along a row are cut to whole fine cells."""

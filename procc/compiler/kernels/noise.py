@@ -17,6 +17,8 @@ from functools import lru_cache
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from procc.compiler.kernels.arrays import FloatArray
+
 __all__ = [
     "PERM",
     "NoiseFn",
@@ -31,7 +33,6 @@ __all__ = [
     "warp",
 ]
 
-FloatArray = NDArray[np.float64]
 NoiseFn = Callable[..., FloatArray]
 
 #: Ken Perlin's permutation of 0..255 (ImprovedNoise.java, 2002).

@@ -22,6 +22,7 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.spatial import ConvexHull
 
 from procc.compiler.kernels import noise as _noise
+from procc.compiler.kernels.arrays import FloatArray, IntArray
 
 __all__ = [
     "HydraulicResult",
@@ -43,8 +44,6 @@ __all__ = [
     "triangle_subdivision",
 ]
 
-FloatArray = NDArray[np.float64]
-IntArray = NDArray[np.int64]
 
 _MAX_CELLS = 1 << 25  # heightfield / volume cells (a 5793^2 grid of float64 is 256 MiB)
 _MAX_LEVELS_1D = 24

@@ -25,13 +25,13 @@ from procc.compiler.gen_particles import (Entry, bbox, bind_call, collide_shape,
                                           force_values, num_arg, particle_ids, read_material,
                                           read_steps, style_value, surface_mesh,
                                           terrain_collider, vec_arg)
-from procc.compiler.kernels import cloth as C
+from procc.compiler.kernels import cloth
 from procc.compiler.props import Props, as_vec
 from procc.dsl import ast
 from procc.errors import EvalError, LimitExceeded, SourceSpan, warn
 
 
-_CLOTH_INTEGRATORS = [m.value for m in C.ClothIntegrator]
+_CLOTH_INTEGRATORS = [m.value for m in cloth.ClothIntegrator]
 
 
 def _pins(p: Props, ents: list[Entry], nx: int, ny: int) -> tuple[tuple[int, int], ...]:
@@ -44,7 +44,7 @@ def _pins(p: Props, ents: list[Entry], nx: int, ny: int) -> tuple[tuple[int, int
                             "(pin [[0, 0], [39, 0]])", ent.span)
         if all(isinstance(a, ast.Name) for a in ent.args):
             try:
-                pins.update(C.pins_from_names([a.dotted for a in ent.args], nx, ny))
+                pins.update(cloth.pins_from_names([a.dotted for a in ent.args], nx, ny))
             except ValueError as err:
                 raise EvalError(str(err), ent.span) from None
             continue
@@ -113,13 +113,13 @@ def _cloth_obstacles(ctx: GenContext, p: Props, ents: list[Entry]) -> tuple[Any,
         if name == "terrain":
             out.append(terrain_collider(ctx, b["object"], span, 0.0, fr, False))
         elif name == "plane":
-            out.append(C.PlaneObstacle(vec_arg(b, "normal", span, "plane", (0.0, 1.0, 0.0)),
-                                       num_arg(b, "offset", span, "plane", 0.0), fr))
+            out.append(cloth.PlaneObstacle(vec_arg(b, "normal", span, "plane", (0.0, 1.0, 0.0)),
+                                           num_arg(b, "offset", span, "plane", 0.0), fr))
         else:
             if b.get("inside"):
                 raise EvalError("a cloth collides with the outside of a sphere", span)
-            out.append(C.SphereObstacle(vec_arg(b, "center", span, "sphere"),
-                                        num_arg(b, "radius", span, "sphere"), fr))
+            out.append(cloth.SphereObstacle(vec_arg(b, "center", span, "sphere"),
+                                            num_arg(b, "radius", span, "sphere"), fr))
     return tuple(out)
 
 
@@ -136,7 +136,7 @@ def _cloth_self(p: Props, ents: list[Entry], edge: float) -> float | None:
     return out
 
 
-def read_cloth(ctx: GenContext) -> tuple[C.ClothSpec, list[Entry]]:
+def read_cloth(ctx: GenContext) -> tuple[cloth.ClothSpec, list[Entry]]:
     p = ctx.props
     ents = entries(ctx.decl.body, ())
     for ent in ents:
@@ -177,7 +177,7 @@ def read_cloth(ctx: GenContext) -> tuple[C.ClothSpec, list[Entry]]:
                                                        1e-300):
             raise EvalError("the two cloth axes must not be parallel", axes.span)
     spacing = p.num("spacing", 0.05, lo=0.0, lo_open=True)
-    spec = C.ClothSpec(
+    spec = cloth.ClothSpec(
         nx=nx, ny=ny, spacing=spacing,
         origin=tuple(float(c) for c in p.vec("at", (0.0, 0.0, 0.0))),
         u_axis=tuple(float(c) for c in u), v_axis=tuple(float(c) for c in v),
@@ -236,13 +236,13 @@ def _cloth_mesh(ctx: GenContext, name: str) -> tuple[np.ndarray, np.ndarray]:
         b = bind_call("disc", ("radius", "rings"), list(v.args), list(v.kwargs.items()), span)
         rings = num_arg(b, "rings", span, "disc", 12.0)
         try:
-            verts, faces = C.disc_mesh(num_arg(b, "radius", span, "disc", 0.5), rings)
+            verts, faces = cloth.disc_mesh(num_arg(b, "radius", span, "disc", 0.5), rings)
         except ValueError as err:
             raise EvalError(f"{name}: {err}", span) from None
     else:
         raw_v, raw_f = surface_mesh(ctx, v, span, "a cloth's shape")
         ext = float(np.ptp(raw_v, axis=0).max()) if raw_v.size else 0.0
-        verts, faces = C.dedupe_vertices(raw_v, raw_f, 1e-9 * max(ext, 1e-300))
+        verts, faces = cloth.dedupe_vertices(raw_v, raw_f, 1e-9 * max(ext, 1e-300))
     n = verts.shape[0]
     if n > ctx.options.max_particles:
         raise LimitExceeded(f"{name}: the shape has {n:,} vertices, more than the limit of "
@@ -288,7 +288,7 @@ def _pin_word(word: str, verts: np.ndarray, faces: np.ndarray, tol: float) -> np
     if word == "center":
         return np.array([int(np.argmin(np.linalg.norm(verts - verts.mean(axis=0), axis=1)))])
     if word == "boundary":              # vertices of edges used by one triangle
-        edges, uses, _ = C.mesh_edges(faces)
+        edges, uses, _ = cloth.mesh_edges(faces)
         return np.unique(edges[uses == 1])
     axis, high = {"top": (1, True), "bottom": (1, False), "left": (0, False),
                   "right": (0, True), "front": (2, False), "back": (2, True)}[word]
@@ -296,23 +296,23 @@ def _pin_word(word: str, verts: np.ndarray, faces: np.ndarray, tol: float) -> np
     return np.flatnonzero(c >= c.max() - tol) if high else np.flatnonzero(c <= c.min() + tol)
 
 
-def _read_mesh_cloth(ctx: GenContext, ents: list[Entry], name: str) -> C.ClothSpec:
+def _read_mesh_cloth(ctx: GenContext, ents: list[Entry], name: str) -> cloth.ClothSpec:
     p = ctx.props
     for key in ("grid", "spacing", "axes"):
         if p.has(key):
             raise EvalError(f"'{key}' belongs to a grid cloth; this cloth has a shape",
                             p.item(key).span)
     verts, faces = _cloth_mesh(ctx, name)
-    edges = C.mesh_edges(faces)[0]
+    edges = cloth.mesh_edges(faces)[0]
     edge = float(np.linalg.norm(verts[edges[:, 1]] - verts[edges[:, 0]], axis=1).mean())
-    return C.ClothSpec(mesh_vertices=verts, mesh_faces=faces,
-                       self_collision=_cloth_self(p, ents, edge),
-                       pin_vertices=_mesh_pins(p, ents, verts, faces),
-                       pressure=p.num("pressure", 0.0, lo=0.0),
-                       **_cloth_common(ctx, ents, name))
+    return cloth.ClothSpec(mesh_vertices=verts, mesh_faces=faces,
+                           self_collision=_cloth_self(p, ents, edge),
+                           pin_vertices=_mesh_pins(p, ents, verts, faces),
+                           pressure=p.num("pressure", 0.0, lo=0.0),
+                           **_cloth_common(ctx, ents, name))
 
 
-def cloth_state_lines(res: C.ClothResult, nx: int) -> str:
+def cloth_state_lines(res: cloth.ClothResult, nx: int) -> str:
     """One JSON object per cloth vertex: id, column, row, position, velocity."""
     x = res.positions.reshape(-1, 3)
     v = res.velocities.reshape(-1, 3)
@@ -321,7 +321,7 @@ def cloth_state_lines(res: C.ClothResult, nx: int) -> str:
                    for k in range(x.shape[0]))   # text output, one line per vertex
 
 
-def _cloth_uv(spec: C.ClothSpec, n: int) -> tuple[np.ndarray, np.ndarray]:
+def _cloth_uv(spec: cloth.ClothSpec, n: int) -> tuple[np.ndarray, np.ndarray]:
     """Per-vertex ``u, v`` in [0, 1]: column and row fractions of a grid, or the rest shape's
     x and z across its bounding box."""
     if spec.mesh_vertices is None:
@@ -333,7 +333,7 @@ def _cloth_uv(spec: C.ClothSpec, n: int) -> tuple[np.ndarray, np.ndarray]:
     return (rest[:, 0] - lo[0]) / span[0], (rest[:, 2] - lo[2]) / span[2]
 
 
-def _cloth_colours(p: Props, spec: C.ClothSpec, n: int
+def _cloth_colours(p: Props, spec: cloth.ClothSpec, n: int
                    ) -> tuple[tuple[float, float, float], np.ndarray | None]:
     """``color c`` (one colour) or an expression of ``u`` and ``v`` (one colour per vertex,
     e.g. the stripes of a flag): the material colour and the per-vertex colours or None."""
@@ -353,11 +353,11 @@ def _cloth_colours(p: Props, spec: C.ClothSpec, n: int
     return tuple(float(c) for c in val.mean(axis=0)), np.clip(val, 0.0, 1.0)  # type: ignore
 
 
-def _warn_blown_up(ctx: GenContext, spec: C.ClothSpec, res: C.ClothResult) -> None:
+def _warn_blown_up(ctx: GenContext, spec: cloth.ClothSpec, res: cloth.ClothResult) -> None:
     """A run whose structural strain went past :func:`cloth.blown_up_strain` is a warning."""
     if not res.max_stretch.size:
         return
-    peak, limit = float(res.max_stretch.max()), C.blown_up_strain(spec)
+    peak, limit = float(res.max_stretch.max()), cloth.blown_up_strain(spec)
     if peak > limit:
         at = int(np.argmax(res.max_stretch) + 1) * res.time / res.max_stretch.size
         cause = ("or a stretch_limit (stretch_limit 0.1)" if spec.stretch_limit is None else
@@ -372,7 +372,7 @@ def _warn_blown_up(ctx: GenContext, spec: C.ClothSpec, res: C.ClothResult) -> No
 def build_cloth(ctx: GenContext) -> Built:
     spec, ents = read_cloth(ctx)
     if ctx.checking:                   # the springs and pins are made and checked, not run
-        C.ClothModel(spec)
+        cloth.ClothModel(spec)
         n = spec.nx * spec.ny if spec.mesh_vertices is None else len(spec.mesh_vertices)
         colour = _cloth_colours(ctx.props, spec, n)[0]
         return ctx.stand_in(read_material(ctx, ctx.props, ents, f"{ctx.name}.cloth", colour))
@@ -384,7 +384,7 @@ def build_cloth(ctx: GenContext) -> Built:
             done[0] += 1
             bar.update(done[0])
         try:
-            res = C.simulate_cloth(spec, ctx.rng, on_step=tick, max_steps=ctx.options.max_steps)
+            res = cloth.simulate_cloth(spec, ctx.rng, on_step=tick, max_steps=ctx.options.max_steps)
         except ValueError as err:
             raise EvalError(f"cloth '{ctx.decl.name}': {err}", ctx.decl.name_span) from None
     colour, vertex_colours = _cloth_colours(ctx.props, spec, len(res.positions.reshape(-1, 3)))
@@ -400,7 +400,7 @@ def build_cloth(ctx: GenContext) -> Built:
         "name": ctx.name, "kind": "cloth", "vertices": int(verts.shape[0]),
         "triangles": int(res.faces.shape[0]), "pinned": int(pinned),
         "steps": int(frames * spec.substeps), "duration": float(res.time),
-        "integrator": str(C.ClothIntegrator(spec.integrator).value),
+        "integrator": str(cloth.ClothIntegrator(spec.integrator).value),
         "max_stretch": float(res.max_stretch[-1]) if res.max_stretch.size else 0.0,
         "peak_stretch": float(res.max_stretch.max()) if res.max_stretch.size else 0.0,
         "bbox": bbox([verts]),

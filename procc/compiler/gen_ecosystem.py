@@ -29,7 +29,7 @@ from procc.compiler.evaluate import PRIMITIVES, make_primitive
 from procc.compiler.plugin import GENERATORS, Built, GenContext, generator
 from procc.compiler.expr import (EXTERNAL_FUNCS, CallValue, Compiled, Ctx, ExprCompiler, Resolver,
                                  Symbol, Value, describe, did_you_mean)
-from procc.compiler.kernels import ecosystem as K
+from procc.compiler.kernels import ecosystem
 from procc.compiler.props import Props, as_float, as_vec
 from procc.compiler.scope import ChainResolver, DeclInstance, DeclRef, eval_in
 from procc.dsl import ast
@@ -60,7 +60,7 @@ _FALLBACK_BBOX = np.array([[-0.5, 0.0, -0.5], [0.5, 1.0, 0.5]])
 class SpeciesDecl:
     """One `species` block: the kernel's numbers plus what it takes to draw the plants."""
 
-    spec: K.SpeciesSpec
+    spec: ecosystem.SpeciesSpec
     model: ast.Expr              # evaluated per representative with MODEL_NAMES bound
     props: Props                 # the species block, to evaluate the model in
     material: str | None
@@ -71,7 +71,7 @@ class SpeciesDecl:
 class EcoDecl:
     """Everything read from one `ecosystem` declaration."""
 
-    spec: K.EcosystemSpec
+    spec: ecosystem.EcosystemSpec
     species: tuple[SpeciesDecl, ...]
     representatives: int
     lod: tuple[float, ...]
@@ -334,7 +334,7 @@ def _image_hook(comp: ExprCompiler, e: ast.Call, args: list[Compiled],
                                 e.args[0].span)
             cache["pixels"] = read_grey_image(name, span)
         x, z = (np.broadcast_to(np.asarray(ctx.env[k], dtype=float), (ctx.n,)) for k in "xz")
-        return K.image_density(cache["pixels"], area, x, z)
+        return ecosystem.image_density(cache["pixels"], area, x, z)
     return run
 
 
@@ -411,7 +411,7 @@ def _read_species(it: ast.Item, ctx: GenContext, formals: frozenset[str],
     height, slope = _preferences(p, where)
     dens = _density(p, streams, f"the density of {where}", area) + list(eco_density)
     mat = p.first("material", symbolic=True)
-    spec = K.SpeciesSpec(
+    spec = ecosystem.SpeciesSpec(
         name=name, seedlings=seedlings, radius=r, growth=g, max_radius=rmax, radius_spread=dr,
         growth_spread=dg, vigor=p.num("vigor", 1.0, lo=0.0),
         shade_tolerance=p.num("shade_tolerance", 0.5, lo=0.0, hi=1.0),
@@ -423,7 +423,7 @@ def _read_species(it: ast.Item, ctx: GenContext, formals: frozenset[str],
     return SpeciesDecl(spec, model.args[0].value, p, material, first.span)
 
 
-def terrain_from_built(built: Built, name: str, span: SourceSpan | None) -> K.Terrain:
+def terrain_from_built(built: Built, name: str, span: SourceSpan | None) -> ecosystem.Terrain:
     """The ground samplers of a built terrain: ``built.extra["sampler"]``.
 
     Parameters
@@ -438,7 +438,7 @@ def terrain_from_built(built: Built, name: str, span: SourceSpan | None) -> K.Te
 
     Returns
     -------
-    K.Terrain
+    ecosystem.Terrain
         The kernel's samplers.
     """
     sampler = built.extra.get("sampler")
@@ -448,18 +448,18 @@ def terrain_from_built(built: Built, name: str, span: SourceSpan | None) -> K.Te
                         hint="`on` takes a terrain declaration; leave it out for flat ground")
     slope = getattr(sampler, "slope", None)
     moisture = getattr(sampler, "moisture", None)
-    return K.Terrain(height=height, slope=slope if callable(slope) else None,
-                     moisture=moisture if callable(moisture) else None)
+    return ecosystem.Terrain(height=height, slope=slope if callable(slope) else None,
+                             moisture=moisture if callable(moisture) else None)
 
 
 def _flat(x: np.ndarray, z: np.ndarray) -> np.ndarray:
     return np.zeros(np.shape(x))
 
 
-FLAT = K.Terrain(height=_flat, slope=_flat)
+FLAT = ecosystem.Terrain(height=_flat, slope=_flat)
 
 
-def _ground(ctx: GenContext, p: Props, arg: ast.Arg) -> tuple[K.Terrain, str]:
+def _ground(ctx: GenContext, p: Props, arg: ast.Arg) -> tuple[ecosystem.Terrain, str]:
     """Build the terrain named after `on` and take its samplers."""
     span = arg.value.span
     v = p.value(arg.value, symbols_ok=True)
@@ -479,7 +479,7 @@ def _ground(ctx: GenContext, p: Props, arg: ast.Arg) -> tuple[K.Terrain, str]:
 
 
 def _area(ctx: GenContext, p: Props) -> tuple[tuple[float, float, float, float],
-                                              K.Terrain, str | None]:
+                                              ecosystem.Terrain, str | None]:
     it = p.item("area")
     if it is None or len(it.args) < 2:
         raise EvalError(f"ecosystem '{ctx.decl.name}' needs an area",
@@ -538,8 +538,8 @@ def read_ecosystem(ctx: GenContext, streams: _Streams) -> EcoDecl:
         raise EvalError(f"ecosystem '{decl.name}' has no species", decl.name_span,
                         hint="add one: species grass { model plants.grass  seedlings 100 "
                              "radius 0.1 }")
-    spec = K.EcosystemSpec(area=area, species=tuple(s.spec for s in species), steps=steps,
-                           terrain=terrain)
+    spec = ecosystem.EcosystemSpec(area=area, species=tuple(s.spec for s in species), steps=steps,
+                                   terrain=terrain)
     return EcoDecl(spec, tuple(species), p.int("representatives", 8, lo=1, hi=256), _lod(p),
                    ground)
 
@@ -548,13 +548,13 @@ def read_ecosystem(ctx: GenContext, streams: _Streams) -> EcoDecl:
 
 
 def _simulate(ctx: GenContext, eco: EcoDecl, rng: np.random.Generator,
-              steps: int | None = None) -> K.EcosystemResult:
+              steps: int | None = None) -> ecosystem.EcosystemResult:
     spec = eco.spec if steps is None else dataclasses.replace(eco.spec, steps=steps)
     limit = ctx.options.max_particles
     with progress.Progress(f"ecosystem {ctx.name}", max(spec.steps, 1)) as bar:
         try:
-            return K.simulate(spec, rng, max_plants=limit, record_steps=True,
-                              on_step=lambda s, n: bar.update(s + 1))
+            return ecosystem.simulate(spec, rng, max_plants=limit, record_steps=True,
+                                      on_step=lambda s, n: bar.update(s + 1))
         except ValueError as err:
             msg = str(err)
             if "limit of" in msg and "pairs" not in msg:
@@ -716,7 +716,7 @@ class Placement:
     leaning: np.ndarray          # (N,) bool: grown toward the light (a model taking `light`)
 
 
-def _clusters(eco: EcoDecl, res: K.EcosystemResult, rng: np.random.Generator
+def _clusters(eco: EcoDecl, res: ecosystem.EcosystemResult, rng: np.random.Generator
               ) -> tuple[np.ndarray, list[np.ndarray]]:
     """Representative of every plant (N,) and the centres (K_s, 2) of each species."""
     labels = np.zeros(len(res.x), dtype=np.int64)
@@ -727,19 +727,19 @@ def _clusters(eco: EcoDecl, res: K.EcosystemResult, rng: np.random.Generator
             centres.append(np.zeros((0, 2)))
             continue
         feats = np.column_stack([res.radius[sel], res.age[sel].astype(float)])
-        lab, cen = K.representatives(feats, eco.representatives, rng)
+        lab, cen = ecosystem.representatives(feats, eco.representatives, rng)
         labels[sel] = lab
         centres.append(cen)
     return labels, centres
 
 
-def _levels(ctx: GenContext, eco: EcoDecl, res: K.EcosystemResult) -> np.ndarray:
+def _levels(ctx: GenContext, eco: EcoDecl, res: ecosystem.EcosystemResult) -> np.ndarray:
     if not eco.lod:
         return np.zeros(len(res.x), dtype=np.int64)
     cam = ctx.ev.scene_settings().get("camera", ir.Camera())
     pts = np.column_stack([res.x, res.y, res.z])
     d = np.linalg.norm(pts - np.asarray(cam.location, dtype=float), axis=1)
-    return K.lod_levels(d, np.asarray(eco.lod))
+    return ecosystem.lod_levels(d, np.asarray(eco.lod))
 
 
 def takes_light(value: Value) -> bool:
@@ -758,16 +758,16 @@ def with_light(inst: DeclInstance, light: np.ndarray, span: SourceSpan) -> DeclI
     return inst.ref.call_value([], args, span)
 
 
-def place_plants(ctx: GenContext, eco: EcoDecl, res: K.EcosystemResult,
+def place_plants(ctx: GenContext, eco: EcoDecl, res: ecosystem.EcosystemResult,
                  cluster_rng: np.random.Generator, place_rng: np.random.Generator) -> Placement:
     """Cluster, declare the variants and compute every plant's instance matrix.
 
     Every (species, representative, LOD level) is declared upright first; the upright variants'
-    heights decide which neighbours are taller (``K.lean_directions``).  A plant with a taller
-    neighbour whose model takes `light` then uses that model built with ``light = LEAN_LIGHT``
-    and is turned about y so that the model's +x points away from its taller neighbours; any
-    other plant leans by at most MAX_TILT degrees.  Variants left without plants are withdrawn
-    from the scene when this call declared them."""
+    heights decide which neighbours are taller (``ecosystem.lean_directions``).  A plant with a
+    taller neighbour whose model takes `light` then uses that model built with
+    ``light = LEAN_LIGHT`` and is turned about y so that the model's +x points away from its
+    taller neighbours; any other plant leans by at most MAX_TILT degrees.  Variants left without
+    plants are withdrawn from the scene when this call declared them."""
     labels, centres = _clusters(eco, res, cluster_rng)
     levels = _levels(ctx, eco, res)
     kmax = max([len(c) for c in centres] + [1])
@@ -832,17 +832,19 @@ def _centre_radius(centres: list[np.ndarray], kmax: int) -> np.ndarray:
     return table.ravel()
 
 
-def _lean(res: K.EcosystemResult, variants: list[Variant], inverse: np.ndarray) -> np.ndarray:
+def _lean(res: ecosystem.EcosystemResult, variants: list[Variant], inverse: np.ndarray
+          ) -> np.ndarray:
     """Up vectors (N, 3) tilted at most MAX_TILT degrees away from taller neighbours; a
     plant's height is its radius times its variant's height per half-width."""
     if not len(res.x):
         return np.zeros((0, 3))
     per_radius = np.array([v.height / v.half_width for v in variants])
-    return K.lean_directions(res.x, res.z, res.radius, inverse.astype(np.int64),
-                             height_per_radius=per_radius, lean=math.tan(math.radians(MAX_TILT)))
+    return ecosystem.lean_directions(res.x, res.z, res.radius, inverse.astype(np.int64),
+                                     height_per_radius=per_radius,
+                                     lean=math.tan(math.radians(MAX_TILT)))
 
 
-def _batches(eco: EcoDecl, res: K.EcosystemResult, pl: Placement) -> list[ir.Placed]:
+def _batches(eco: EcoDecl, res: ecosystem.EcosystemResult, pl: Placement) -> list[ir.Placed]:
     """One InstanceBatch per declared model and material."""
     order = np.argsort(pl.variant, kind="stable")
     bounds = np.searchsorted(pl.variant[order], np.arange(len(pl.variants) + 1))
@@ -875,7 +877,7 @@ def _extent(eco: EcoDecl, pl: Placement) -> list[list[float]]:
     return [lo.tolist(), hi.tolist()]
 
 
-def state_lines(res: K.EcosystemResult | K.Snapshot, names: tuple[str, ...]) -> str:
+def state_lines(res: ecosystem.EcosystemResult | ecosystem.Snapshot, names: tuple[str, ...]) -> str:
     """Survivors as JSON lines ``{"x", "y", "z", "radius", "species", "age"}``."""
     n = len(res.x)
     if n == 0:

@@ -38,9 +38,9 @@ from procc.compiler.evaluate import Evaluator, make_primitive, transform_of
 from procc.compiler.plugin import SHAPE_FUNCS, Built, GenContext, generator
 from procc.compiler.expr import CallValue, Symbol, Value, describe
 from procc.compiler.gen_terrain import quantise
-from procc.compiler.kernels import escape as E
-from procc.compiler.kernels import ifs as K
-from procc.compiler.kernels import terrain as T
+from procc.compiler.kernels import escape
+from procc.compiler.kernels import ifs
+from procc.compiler.kernels import terrain
 from procc.compiler.props import Props, as_float, as_vec
 from procc.compiler.scope import ChainResolver, DeclInstance, DeclRef, eval_in
 from procc.dsl import ast
@@ -192,9 +192,9 @@ def read_maps(ctx: GenContext, p: Props) -> MapSet:
         if not rows:
             maps = np.zeros((0, 3, 3))
         elif size == 6:
-            maps = K.from_coefficients_2d(np.stack(rows))
+            maps = ifs.from_coefficients_2d(np.stack(rows))
         else:
-            maps = K.from_matrices_3d(np.stack(rows).reshape(-1, 3, 4))
+            maps = ifs.from_matrices_3d(np.stack(rows).reshape(-1, 3, 4))
     if len(maps) == 0:
         raise EvalError(f"'{it.key}' holds no maps", it.span)
     if not np.isfinite(maps).all():
@@ -379,13 +379,13 @@ def _box_dimension(ms: MapSet, rng: np.random.Generator, points: np.ndarray | No
                    ) -> tuple[float | None, list[float] | None]:
     n = _BOX_POINTS if ms.dim == 2 else 2 * _BOX_POINTS
     # at most n points: enough for the estimate, and bounded time for huge point clouds
-    pts = points[:n] if points is not None else K.chaos_game(ms.maps, ms.probs, n, rng)
+    pts = points[:n] if points is not None else ifs.chaos_game(ms.maps, ms.probs, n, rng)
     spread = np.ptp(pts, axis=0)
     if spread.max() <= 0:
         return None, None
     # count boxes in the axes the attractor spans (a planar set in 3D gives the same counts,
     # but grid offsets along a flat axis only add noise)
-    dim, sizes, _ = K.box_counting_dimension(pts[:, spread > 1e-12 * spread.max()])
+    dim, sizes, _ = ifs.box_counting_dimension(pts[:, spread > 1e-12 * spread.max()])
     return dim, [float(sizes.min()), float(sizes.max())]
 
 
@@ -403,7 +403,7 @@ def _cell_box_dimension(ms: MapSet, base: _Base | None) -> tuple[float, list[flo
             or len(ms.maps) < 2:
         return None
     maps3 = embed_3d(ms.maps)
-    if not K.is_axis_aligned(maps3):
+    if not ifs.is_axis_aligned(maps3):
         return None
     bb = _base_bbox(base.shape, None, 0.0)
     assert bb is not None
@@ -419,7 +419,7 @@ def _cell_dimension(maps: bytes, count: int, lo: tuple[float, ...], hi: tuple[fl
     """The cell count for :func:`_cell_box_dimension`, memoised: a pure function of the maps and
     the base box, worth a second per Menger sponge."""
     m = np.frombuffer(maps, dtype=np.float64).reshape(count, 4, 4)
-    c_lo, c_hi = K.box_cells(m, 2, lo, hi)
+    c_lo, c_hi = ifs.box_cells(m, 2, lo, hi)
     spread = np.ptp(c_lo + c_hi, axis=0)
     axes = int(np.count_nonzero(spread > 1e-9 * spread.max())) if spread.max() > 0 else 0
     if axes == 0:
@@ -432,9 +432,9 @@ def _cell_dimension(maps: bytes, count: int, lo: tuple[float, ...], hi: tuple[fl
             shrink ** (-(level + 1) * axes) <= _BOX_GRID
             or count ** (level + 1) * 2**axes <= _BOX_KEYS):
         level += 1
-    c_lo, c_hi = K.box_cells(m, level, lo, hi, max_cells=_BOX_CELLS)
+    c_lo, c_hi = ifs.box_cells(m, level, lo, hi, max_cells=_BOX_CELLS)
     try:
-        dim, sizes, _ = K.cell_box_counting_dimension(c_lo, c_hi, span=span)
+        dim, sizes, _ = ifs.cell_box_counting_dimension(c_lo, c_hi, span=span)
     except ValueError:             # a grid too fine for the cells' extent
         return None
     return dim, [float(sizes.min()), float(sizes.max())]
@@ -472,7 +472,7 @@ def _deterministic(ctx: GenContext, p: Props, ms: MapSet, base: _Base
         if base.kind == "point":
             p.num("point_radius", width / 2, lo=0.0, lo_open=True)
         return ir.Group(()), {}
-    xf = K.deterministic(maps3, depth, max_items=limit)
+    xf = ifs.deterministic(maps3, depth, max_items=limit)
     stats: dict[str, Any] = {"depth": depth, "copies": count}
     if base.kind == "segment":
         a = xf[:, :3, :3] @ np.array([-0.5, 0.0, 0.0]) + xf[:, :3, 3]
@@ -506,7 +506,7 @@ def _chaos(ctx: GenContext, p: Props, ms: MapSet) -> tuple[ir.Shape, dict[str, A
     if ctx.checking:                   # check mode: the game is not played
         p.num("point_radius", 1.0, lo=0.0, lo_open=True)
         return ir.Group(()), {}, np.zeros((0, ms.dim))
-    pts = K.chaos_game(ms.maps, ms.probs, n, ctx.rng)
+    pts = ifs.chaos_game(ms.maps, ms.probs, n, ctx.rng)
     pts3 = np.column_stack([pts, np.zeros(n)]) if pts.shape[1] == 2 else pts
     extent = float(np.ptp(pts3, axis=0).max()) or 1.0
     r = p.num("point_radius", 0.003 * extent, lo=0.0, lo_open=True)
@@ -544,7 +544,7 @@ def build_ifs(ctx: GenContext) -> Built:
         box_rng = ctx.stream("box_dimension")
         dim, sizes = _box_dimension(ms, box_rng, points)
     stats = {"name": ctx.name, "kind": "ifs", "method": method, "maps": int(len(ms.maps)),
-             "similarity_dimension": K.similarity_dimension(ms.maps), "box_dimension": dim,
+             "similarity_dimension": ifs.similarity_dimension(ms.maps), "box_dimension": dim,
              "box_sizes": sizes, **stats}
     mat = _ifs_material(ctx, p)
     extra: dict[str, Any] = {"maps": ms.maps, "probabilities": ms.probs}
@@ -583,7 +583,7 @@ def _palette(p: Props) -> tuple[str, float]:
         return "fire", 1.0
     v = p.value(it.args[0].value, symbols_ok=True)
     name = v.name if isinstance(v, Symbol) else v
-    choices = [q.value for q in E.Palette]
+    choices = [q.value for q in escape.Palette]
     if not isinstance(name, str) or name not in choices:
         raise EvalError(f"unknown palette {describe(v) if not isinstance(name, str) else name!r}",
                         it.args[0].value.span, hint=did_you_mean(str(name), choices) or
@@ -633,7 +633,7 @@ def _escape_limits(ctx: GenContext, p: Props, w: int, h: int, iters: int) -> Non
 def _julia_connected(ctx: GenContext, p: Props, c: complex, power: int) -> dict[str, Any]:
     """The ``connected`` stats of a Julia set, decided from the orbit of the critical point 0
     (:func:`escape.critical_orbit`); an orbit that decides nothing is a warning."""
-    orbit = E.critical_orbit(c, power)
+    orbit = escape.critical_orbit(c, power)
     if orbit.connected is None:
         it = p.item("c")
         warn(f"escape '{ctx.decl.name}': cannot tell whether this Julia set is connected: the "
@@ -667,10 +667,10 @@ def build_escape(ctx: GenContext) -> Built:
     c = complex(*p.vec("c", (0.353, 0.288), size=2)) if julia else None
     if julia:
         assert c is not None
-        values = E.julia(c, center, width, (w, h), iters, power=power, smooth=smooth)
+        values = escape.julia(c, center, width, (w, h), iters, power=power, smooth=smooth)
     else:
-        values = E.mandelbrot(center, width, (w, h), iters, power=power, smooth=smooth)
-    rgb = E.apply_palette(values, palette, cycles=cycles, log_scale=True)
+        values = escape.mandelbrot(center, width, (w, h), iters, power=power, smooth=smooth)
+    rgb = escape.apply_palette(values, palette, cycles=cycles, log_scale=True)
     asset = ctx.new_asset("_texture.png")
     ctx.ev.assets[asset] = png_bytes(rgb)
     mat = ir.Material(f"{ctx.name}.texture", image=asset, diffuse=0.65, emission=0.35,
@@ -680,7 +680,7 @@ def build_escape(ctx: GenContext) -> Built:
     inner = ir.Placed(_slab_mesh(), fit, material=mat.name)
     ctx.ev.materials.setdefault(mat.name, mat)
     px = width / w
-    area = E.area_estimate(values, px * px)
+    area = escape.area_estimate(values, px * px)
     stats: dict[str, Any] = {
         "name": ctx.name, "kind": "escape", "escape": kind, "resolution": [w, h],
         "iterations": iters, "power": power, "area": area,
@@ -781,7 +781,7 @@ def heightfield_shape(ev: Evaluator, call: ast.Call, resolver: Any) -> ir.Placed
         raise EvalError("heightfield() size must be > 0", kw["size"][1])
     h, cols = relief(values, rgb, step)
     # image row 0 is the top (largest imaginary part): it goes to the far side (+z)
-    verts, normals, faces = T.heightfield_mesh(h[::-1], size)
+    verts, normals, faces = terrain.heightfield_mesh(h[::-1], size)
     colors = quantise(cols[::-1].reshape(-1, 3))
     mat = f"{name}.relief"
     ev.materials.setdefault(mat, ir.Material(mat, diffuse=0.8, ambient=0.1, roughness=0.4))

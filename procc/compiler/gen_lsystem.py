@@ -16,8 +16,8 @@ import numpy as np
 from procc.compiler import ir
 from procc.compiler.plugin import Built, GenContext, generator
 from procc.compiler.expr import Ctx, ExprCompiler, Symbol, Value
-from procc.compiler.kernels import lsystem as K
-from procc.compiler.kernels import turtle as T
+from procc.compiler.kernels import lsystem
+from procc.compiler.kernels import turtle
 from procc.compiler.props import Props, as_float, as_vec
 from procc.compiler.scope import ChainResolver, DeclRef, eval_in
 from procc.dsl import ast
@@ -25,11 +25,12 @@ from procc.errors import EvalError, LimitExceeded, SourceSpan, did_you_mean, war
 from procc import progress
 
 _TURTLE_OPS = {
-    "f": T.Op.MOVE, "+": T.Op.TURN_LEFT, "-": T.Op.TURN_RIGHT, "&": T.Op.PITCH_DOWN,
-    "^": T.Op.PITCH_UP, "\\": T.Op.ROLL_LEFT, "/": T.Op.ROLL_RIGHT, "|": T.Op.TURN_AROUND,
-    "$": T.Op.ROLL_HORIZONTAL, "[": T.Op.PUSH, "]": T.Op.POP, "!": T.Op.WIDTH, "'": T.Op.COLOR,
-    "{": T.Op.POLY_START, ".": T.Op.POLY_VERTEX, "}": T.Op.POLY_END, "@O": T.Op.SPHERE,
-    "?P": T.Op.QUERY_POS, "?H": T.Op.QUERY_HEAD,
+    "f": turtle.Op.MOVE, "+": turtle.Op.TURN_LEFT, "-": turtle.Op.TURN_RIGHT,
+    "&": turtle.Op.PITCH_DOWN, "^": turtle.Op.PITCH_UP, "\\": turtle.Op.ROLL_LEFT,
+    "/": turtle.Op.ROLL_RIGHT, "|": turtle.Op.TURN_AROUND, "$": turtle.Op.ROLL_HORIZONTAL,
+    "[": turtle.Op.PUSH, "]": turtle.Op.POP, "!": turtle.Op.WIDTH, "'": turtle.Op.COLOR,
+    "{": turtle.Op.POLY_START, ".": turtle.Op.POLY_VERTEX, "}": turtle.Op.POLY_END,
+    "@O": turtle.Op.SPHERE, "?P": turtle.Op.QUERY_POS, "?H": turtle.Op.QUERY_HEAD,
 }
 
 
@@ -92,12 +93,12 @@ class LSpec:
 
     name: str
     modules: Modules
-    axiom: K.Word
-    grammar: K.Grammar
-    interpret: K.Grammar | None
-    decompose: K.Grammar | None
+    axiom: lsystem.Word
+    grammar: lsystem.Grammar
+    interpret: lsystem.Grammar | None
+    decompose: lsystem.Grammar | None
     iterations: int
-    turtle: T.TurtleSpec
+    turtle: turtle.TurtleSpec
     palette: np.ndarray
     materials: dict[int, str]
     default_material: str | None
@@ -139,7 +140,7 @@ class _Builder:
         self.rng = rng
         self.arity: dict[str, tuple[int, SourceSpan]] = {}
 
-    def closure(self, e: ast.Expr, names: frozenset[str]) -> K.Expr:
+    def closure(self, e: ast.Expr, names: frozenset[str]) -> lsystem.Expr:
         fn = ExprCompiler(self.resolver, runtime=names).compile(e)
         rng = self.rng
 
@@ -162,10 +163,10 @@ class _Builder:
                 f = _formals(ast.WModule(item.text, args, item.span, item.kind),
                              "context module") if args else ()
                 names.update(f)
-                out.append(K.CtxModule(self.mods.id(name), f))
+                out.append(lsystem.CtxModule(self.mods.id(name), f))
         return tuple(out)
 
-    def production(self, p: ast.Production, kind: str) -> K.Production:
+    def production(self, p: ast.Production, kind: str) -> lsystem.Production:
         pieces = [x for item in p.pred.items for x in self.mods.split(item)]
         if len(pieces) != 1:
             raise EvalError("a predecessor is one module (put neighbours in a context: "
@@ -199,11 +200,12 @@ class _Builder:
                 if name in ("?P", "?H"):
                     # the turtle fills queries; written values are placeholders
                     n = len(args or ())
-                    succ.append(K.SuccModule(mid, tuple(_const(0.0) for _ in range(n))))
+                    succ.append(lsystem.SuccModule(mid, tuple(_const(0.0) for _ in range(n))))
                     continue
-                succ.append(K.SuccModule(mid, tuple(self.closure(a, fn_names)
-                                                    for a in args or ())))
-        return K.Production(self.mods.id(pname), formals, left, right, guard, tuple(succ), prob)
+                succ.append(lsystem.SuccModule(mid, tuple(self.closure(a, fn_names)
+                                                          for a in args or ())))
+        return lsystem.Production(self.mods.id(pname), formals, left, right, guard, tuple(succ),
+                                  prob)
 
     def check_arity(self, where: list[tuple[str, int, SourceSpan]]) -> None:
         for name, n, span in where:
@@ -212,7 +214,7 @@ class _Builder:
                 raise EvalError(f"module '{name}' takes {prev[0]} parameters, got {n}", span)
 
 
-def _const(v: float) -> K.Expr:
+def _const(v: float) -> lsystem.Expr:
     return lambda env, n: v
 
 
@@ -262,7 +264,7 @@ def read_spec(ctx: GenContext) -> LSpec:
                                 it.span)
     ids, params = _word(axiom_ast, mods, resolver, ctx.rng)
     builder = _Builder(mods, resolver, ctx.rng)
-    grammars: dict[str, list[K.Production]] = {"rules": [], "interpret": [], "decompose": []}
+    grammars: dict[str, list[lsystem.Production]] = {"rules": [], "interpret": [], "decompose": []}
     uses = _arity_uses(axiom_ast, mods)
     for rb in p.of_type(ast.RulesBlock):
         kind = "interpret" if rb.kind == "homomorphism" else rb.kind
@@ -275,23 +277,23 @@ def read_spec(ctx: GenContext) -> LSpec:
         raise EvalError("use either ignore: or consider:, not both", chunks["consider"].span)
     if "ignore" in chunks:
         ignore = {mods.id(n) for it in chunks["ignore"].word.items for n, _ in mods.split(it)}
-    alphabet = K.Alphabet(tuple(mods.names), 0, 1)
+    alphabet = lsystem.Alphabet(tuple(mods.names), 0, 1)
     if "consider" in chunks:
         keep = {mods.id(n) for it in chunks["consider"].word.items for n, _ in mods.split(it)}
         ignore = set(range(len(mods.names))) - keep - {0, 1}
-    alphabet = K.Alphabet(tuple(mods.names), 0, 1)
-    grammar = K.Grammar(alphabet, tuple(grammars["rules"]), frozenset(ignore))
-    interp = K.Grammar(alphabet, tuple(grammars["interpret"]), frozenset(ignore)) \
+    alphabet = lsystem.Alphabet(tuple(mods.names), 0, 1)
+    grammar = lsystem.Grammar(alphabet, tuple(grammars["rules"]), frozenset(ignore))
+    interp = lsystem.Grammar(alphabet, tuple(grammars["interpret"]), frozenset(ignore)) \
         if grammars["interpret"] else None
-    decomp = K.Grammar(alphabet, tuple(grammars["decompose"]), frozenset(ignore)) \
+    decomp = lsystem.Grammar(alphabet, tuple(grammars["decompose"]), frozenset(ignore)) \
         if grammars["decompose"] else None
     iterations = p.int("iterations", 0, lo=0, hi=10_000)
     palette = _palette(p)
     surfaces = sorted({n[1:] for n in mods.names if n.startswith("~")})
-    turtle = _turtle_spec(p, mods, palette, surfaces)
+    turtle_spec = _turtle_spec(p, mods, palette, surfaces)
     materials, default = _materials(ctx, p)
-    return LSpec(decl.name, mods, K.make_word(ids, params), grammar, interp, decomp, iterations,
-                 turtle, palette, materials, default, surfaces, decl.name_span,
+    return LSpec(decl.name, mods, lsystem.make_word(ids, params), grammar, interp, decomp,
+                 iterations, turtle_spec, palette, materials, default, surfaces, decl.name_span,
                  p.num("length_scale", 1.0, lo=0, lo_open=True), lecture)
 
 
@@ -309,16 +311,16 @@ def _palette(p: Props) -> np.ndarray:
 
 
 def _turtle_spec(p: Props, mods: Modules, palette: np.ndarray, surfaces: list[str]
-                 ) -> T.TurtleSpec:
+                 ) -> turtle.TurtleSpec:
     ops = np.zeros(len(mods.names), dtype=np.int8)
     surf = np.full(len(mods.names), -1, dtype=np.int32)
     for i, name in enumerate(mods.names):
         if name in _TURTLE_OPS:
             ops[i] = _TURTLE_OPS[name]
         elif name.startswith("F"):
-            ops[i] = T.Op.DRAW
+            ops[i] = turtle.Op.DRAW
         elif name.startswith("~"):
-            ops[i] = T.Op.SURFACE
+            ops[i] = turtle.Op.SURFACE
             surf[i] = surfaces.index(name[1:])
     tropism = None
     e = p.num("elasticity", 0.0)
@@ -333,7 +335,7 @@ def _turtle_spec(p: Props, mods: Modules, palette: np.ndarray, surfaces: list[st
         el = p.item("elasticity")
         warn(f"elasticity {e:g} bends nothing: there is no tropism direction",
              el.span if el else None, hint="add the direction, e.g. `tropism [0, -1, 0]`")
-    return T.TurtleSpec(
+    return turtle.TurtleSpec(
         ops=ops, surface_index=surf, angle=p.num("angle", 90.0), step=p.num("step", 1.0, lo=0),
         width=p.num("width", 0.1, lo=0), width_decay=p.num("width_decay", 0.7, lo=0),
         length_scale=1.0, tropism=tropism, elasticity=e, n_colors=len(palette))
@@ -376,20 +378,20 @@ def _materials(ctx: GenContext, p: Props) -> tuple[dict[int, str], str | None]:
 
 
 def derive(spec: LSpec, steps: int, rng: np.random.Generator, max_modules: int,
-           label: str) -> K.Word:
+           label: str) -> lsystem.Word:
     """Derive ``steps`` steps, filling query modules after each, with a progress bar."""
     qp = spec.modules.index.get("?P")
     qh = spec.modules.index.get("?H")
-    queries: Callable[[K.Word], K.Word] | None = None
+    queries: Callable[[lsystem.Word], lsystem.Word] | None = None
     if qp is not None or qh is not None:
-        def queries(w: K.Word) -> K.Word:
-            return T.fill_queries(w, spec.turtle, qp, qh)
+        def queries(w: lsystem.Word) -> lsystem.Word:
+            return turtle.fill_queries(w, spec.turtle, qp, qh)
     with progress.Progress(f"derive {label}", max(steps, 1)) as bar:
         try:
-            word = K.derive(spec.axiom, spec.grammar, steps, rng, max_modules=max_modules,
-                            progress=bar.update, decompose=spec.decompose,
-                            queries=queries)
-        except K.GrowthLimit as err:
+            word = lsystem.derive(spec.axiom, spec.grammar, steps, rng, max_modules=max_modules,
+                                  progress=bar.update, decompose=spec.decompose,
+                                  queries=queries)
+        except lsystem.GrowthLimit as err:
             step = f"step {err.step}" if err.step is not None else "a step"
             raise LimitExceeded(f"lsystem '{spec.name}': {step} would produce "
                                 f"{err.predicted:,} modules, more than the limit of "
@@ -399,13 +401,13 @@ def derive(spec: LSpec, steps: int, rng: np.random.Generator, max_modules: int,
     return word
 
 
-def _homomorphism(spec: LSpec, word: K.Word, rng: np.random.Generator, max_modules: int
-                  ) -> K.Word:
+def _homomorphism(spec: LSpec, word: lsystem.Word, rng: np.random.Generator, max_modules: int
+                  ) -> lsystem.Word:
     if spec.interpret is None:
         return word
     try:
-        return K.derive_step(word, spec.interpret, rng, max_modules=max_modules)
-    except K.GrowthLimit as err:
+        return lsystem.derive_step(word, spec.interpret, rng, max_modules=max_modules)
+    except lsystem.GrowthLimit as err:
         raise LimitExceeded(f"lsystem '{spec.name}': interpretation would produce "
                             f"{err.predicted:,} modules", spec.span) from None
 
@@ -463,7 +465,7 @@ def _material_for(spec: LSpec, ctx: GenContext, idx: int, *, polygon: bool = Fal
     return name
 
 
-def build_geometry(spec: LSpec, res: T.TurtleResult, ctx: GenContext) -> list[ir.Placed]:
+def build_geometry(spec: LSpec, res: turtle.TurtleResult, ctx: GenContext) -> list[ir.Placed]:
     parts: list[ir.Placed] = []
     colors = res.colors if len(res.colors) else np.zeros(0, dtype=np.int32)
     used = sorted(set(colors.tolist()))
@@ -532,7 +534,7 @@ def build_lsystem(ctx: GenContext) -> Built:
     word = derive(spec, spec.iterations, ctx.rng, opts.max_modules, spec.name)
     drawn = _homomorphism(spec, word, ctx.rng, opts.max_modules)
     with progress.Progress(f"turtle {spec.name}", 1) as bar:
-        res = _scaled(T.interpret(drawn, spec.turtle), spec.unit)
+        res = _scaled(turtle.interpret(drawn, spec.turtle), spec.unit)
         bar.update(1)
     parts = build_geometry(spec, res, ctx)
     alphabet = spec.grammar.alphabet
@@ -556,7 +558,7 @@ def build_lsystem(ctx: GenContext) -> Built:
             raise EvalError("--step must be ≥ 0")
         w = word if n == spec.iterations else derive(spec, n, _fresh_rng(ctx), opts.max_modules,
                                                      spec.name)
-        text = K.word_to_text(w, alphabet)
+        text = lsystem.word_to_text(w, alphabet)
         return (lecture_text(w, alphabet) if spec.lecture else text) + "\n"
 
     def dump_segments(step: int | None) -> tuple[tuple[str, ...], np.ndarray]:
@@ -574,7 +576,7 @@ def build_lsystem(ctx: GenContext) -> Built:
 SEGMENT_COLUMNS = ("x0", "y0", "z0", "x1", "y1", "z1", "width")   # `dump --stage segments`
 
 
-def lecture_text(word: K.Word, alphabet: K.Alphabet) -> str:
+def lecture_text(word: lsystem.Word, alphabet: lsystem.Alphabet) -> str:
     """Print a word in the lecture's notation: `[+w]` as `[w]` and `[-w]` as `(w)`."""
     names = alphabet.names
     ids = word.ids.tolist()
@@ -598,7 +600,7 @@ def lecture_text(word: K.Word, alphabet: K.Alphabet) -> str:
     return "".join(out)
 
 
-def _scaled(res: T.TurtleResult, s: float) -> T.TurtleResult:
+def _scaled(res: turtle.TurtleResult, s: float) -> turtle.TurtleResult:
     """Scale a drawing uniformly (the L-system's `length_scale`): positions, widths, sizes."""
     if s == 1.0:
         return res

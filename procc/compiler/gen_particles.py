@@ -26,8 +26,8 @@ from procc.compiler.plugin import Built, GenContext, Unbuilt, generator
 from procc.compiler.expr import (EXTERNAL_FUNCS, CallValue, Compiled, Ctx, ExprCompiler, Symbol,
                                  Value, describe, did_you_mean)
 from procc.compiler.gen_terrain import TerrainSampler
-from procc.compiler.kernels import forces as F
-from procc.compiler.kernels import particles as K
+from procc.compiler.kernels import forces
+from procc.compiler.kernels import particles
 from procc.compiler.kernels.collide import PlaneCollider, SphereCollider
 from procc.compiler.kernels.heightfield import HeightfieldCollider
 from procc.compiler.kernels.integrate import Integrator
@@ -128,7 +128,7 @@ def _cone_hook(e: ast.Call, args: list[Compiled], kwargs: list[tuple[str, Compil
         axis = as_vec(axis_fn(ctx), span, "cone axis") if axis_fn else np.array([0.0, 1.0, 0.0])
         angle = as_float(angle_fn(ctx), span, "cone angle") if angle_fn else 15.0
         try:
-            d = K.sample_cone(axis, angle, ctx.n, ctx.rng)
+            d = particles.sample_cone(axis, angle, ctx.n, ctx.rng)
         except ValueError as err:
             raise EvalError(str(err), span) from None
         return d[0] if ctx.n == 1 else d
@@ -142,7 +142,7 @@ def _sphere_dir_hook(e: ast.Call, args: list[Compiled], kwargs: list[tuple[str, 
         raise EvalError("sphere_dir() takes no arguments", e.span)
 
     def run(ctx: Ctx) -> Value:
-        d = K.sample_sphere_directions(ctx.n, ctx.rng)
+        d = particles.sample_sphere_directions(ctx.n, ctx.rng)
         return d[0] if ctx.n == 1 else d
     return run
 
@@ -214,12 +214,12 @@ def _sampler(p: Props, key: str, what: str, vector: bool = False, positive: bool
 
 
 @dataclass(eq=False)
-class KindSpec(K.ParticleKind):
+class KindSpec(particles.ParticleKind):
     """One kind of particle as written: the kernel's kind plus its label, looks and place."""
 
     label: str = ""
-    size: K.Keyframes | None = None
-    colour: K.Keyframes | None = None
+    size: particles.Keyframes | None = None
+    colour: particles.Keyframes | None = None
     span: SourceSpan | None = None
 
 
@@ -351,7 +351,7 @@ def _shape_triangles(ctx: GenContext, shape: ir.Shape, m: np.ndarray, span: Sour
             np.concatenate([f + b for (_, f), b in zip(parts, base)]))
 
 
-def _keyframes(p: Props, key: str, colour: bool) -> K.Keyframes | None:
+def _keyframes(p: Props, key: str, colour: bool) -> particles.Keyframes | None:
     """``color [r, g, b]`` | ``color [[r, g, b], …]`` (evenly over life) | ``color [[t, r, g, b],
     …]``; ``size s`` | ``size [s0, s1, …]`` | ``size [[t, s], …]``."""
     got = p.first(key)
@@ -381,7 +381,7 @@ def _keyframes(p: Props, key: str, colour: bool) -> K.Keyframes | None:
     if not colour and values.min() < 0:
         raise EvalError("'size' must be ≥ 0", span)
     try:
-        return K.Keyframes(times, values if colour else values[:, 0])
+        return particles.Keyframes(times, values if colour else values[:, 0])
     except ValueError as err:
         raise EvalError(f"'{key}': {err}", span) from None
 
@@ -569,33 +569,36 @@ def read_forces(p: Props, ents: list[Entry], rng: np.random.Generator
 def _make_force(name: str, b: dict[str, Value], span: SourceSpan, what: str,
                 rng: np.random.Generator) -> Any:
     if name == "gravity":
-        return F.Gravity(vec_arg(b, "acceleration", span, what, (0.0, -9.81, 0.0)))
+        return forces.Gravity(vec_arg(b, "acceleration", span, what, (0.0, -9.81, 0.0)))
     if name == "drag":
-        return F.Drag(num_arg(b, "k", span, what))
+        return forces.Drag(num_arg(b, "k", span, what))
     if name == "wind":
-        return F.Wind(vec_arg(b, "velocity", span, what), num_arg(b, "k", span, what, 1.0))
+        return forces.Wind(vec_arg(b, "velocity", span, what), num_arg(b, "k", span, what, 1.0))
     if name == "turbulence":
         modes = num_arg(b, "modes", span, what, 16.0)
         if modes != round(modes):
             raise EvalError("turbulence modes must be a whole number", span)
-        return F.turbulence(num_arg(b, "strength", span, what), num_arg(b, "scale", span, what, 1.0),
-                            rng, modes=int(modes), speed=num_arg(b, "speed", span, what, 0.0))
+        return forces.turbulence(num_arg(b, "strength", span, what),
+                                 num_arg(b, "scale", span, what, 1.0), rng, modes=int(modes),
+                                 speed=num_arg(b, "speed", span, what, 0.0))
     if name == "vortex":
-        return F.Vortex(vec_arg(b, "center", span, what, (0.0, 0.0, 0.0)),
-                        vec_arg(b, "axis", span, what, (0.0, 1.0, 0.0)),
-                        num_arg(b, "strength", span, what), num_arg(b, "radius", span, what, 1.0))
+        return forces.Vortex(vec_arg(b, "center", span, what, (0.0, 0.0, 0.0)),
+                             vec_arg(b, "axis", span, what, (0.0, 1.0, 0.0)),
+                             num_arg(b, "strength", span, what),
+                             num_arg(b, "radius", span, what, 1.0))
     if name == "attractor":
-        return F.Attractor(vec_arg(b, "point", span, what), num_arg(b, "strength", span, what),
-                           num_arg(b, "softening", span, what, 0.01))
+        return forces.Attractor(vec_arg(b, "point", span, what), num_arg(b, "strength", span, what),
+                                num_arg(b, "softening", span, what, 0.01))
     if name == "nbody":
-        return F.NBodyGravity(num_arg(b, "G", span, what, 1.0), num_arg(b, "softening", span, what, 0.0))
+        return forces.NBodyGravity(num_arg(b, "G", span, what, 1.0),
+                                   num_arg(b, "softening", span, what, 0.0))
     damping = num_arg(b, "damping", span, what, 0.0)
     if name == "repel":
-        return F.PairRepulsion(num_arg(b, "radius", span, what), num_arg(b, "strength", span, what),
-                               damping)
+        return forces.PairRepulsion(num_arg(b, "radius", span, what),
+                                    num_arg(b, "strength", span, what), damping)
     if name == "connect":
-        return F.ConnectSprings(num_arg(b, "radius", span, what), num_arg(b, "k", span, what),
-                                damping, max_pairs=MAX_CONNECT)
+        return forces.ConnectSprings(num_arg(b, "radius", span, what), num_arg(b, "k", span, what),
+                                     damping, max_pairs=MAX_CONNECT)
     return _id_springs(b, span, what, damping)
 
 
@@ -611,7 +614,7 @@ def particle_ids(v: Value, span: SourceSpan, what: str) -> np.ndarray:
 
 
 def _id_springs(b: dict[str, Value], span: SourceSpan, what: str, damping: float
-                ) -> F.IdSprings:
+                ) -> forces.IdSprings:
     """``force spring a b k [rest]``: one spring, or one per element of equal-length lists."""
     for key in ("a", "b", "k"):
         if key not in b:
@@ -632,8 +635,8 @@ def _id_springs(b: dict[str, Value], span: SourceSpan, what: str, damping: float
     if k < 0 or damping < 0:
         raise EvalError(f"{what}: k and damping must be ≥ 0", span)
     n = a.size
-    return F.IdSprings(np.stack([a, bb], axis=1), np.full(n, k), np.full(n, rest),
-                       np.full(n, damping))
+    return forces.IdSprings(np.stack([a, bb], axis=1), np.full(n, k), np.full(n, rest),
+                            np.full(n, damping))
 
 
 def collide_shape(p: Props, ent: Entry) -> tuple[str, dict[str, Value], SourceSpan]:
@@ -712,7 +715,7 @@ def read_colliders(ctx: GenContext, p: Props, ents: list[Entry], default_radius:
 
 
 @dataclass(eq=False)
-class SimSpec(K.ParticleSystem):
+class SimSpec(particles.ParticleSystem):
     """A particle system as read: the kernel's system plus its name and where it, and each of
     its forces, was written."""
 
@@ -721,7 +724,7 @@ class SimSpec(K.ParticleSystem):
     force_spans: list[SourceSpan] = field(default_factory=list)
 
 
-def _located(err: K.SimulationError, spec: SimSpec) -> EvalError:
+def _located(err: particles.SimulationError, spec: SimSpec) -> EvalError:
     """The compiler error of a kernel failure, at the declaration, kind or force it concerns."""
     what = f"particles '{spec.name}'"
     if err.reason == "limit":
@@ -744,15 +747,15 @@ def _located(err: K.SimulationError, spec: SimSpec) -> EvalError:
     return EvalError(str(err), spec.span)
 
 
-def simulation(spec: SimSpec, rng: np.random.Generator, max_particles: int) -> K.Simulation:
+def simulation(spec: SimSpec, rng: np.random.Generator, max_particles: int) -> particles.Simulation:
     """The kernel's driver for ``spec`` (its limits checked)."""
     try:
-        return K.Simulation(spec, rng, max_particles)
-    except K.SimulationError as err:
+        return particles.Simulation(spec, rng, max_particles)
+    except particles.SimulationError as err:
         raise _located(err, spec) from None
 
 
-def run(sim: K.Simulation, spec: SimSpec, label: str, stop: int | None = None) -> SimResult:
+def run(sim: particles.Simulation, spec: SimSpec, label: str, stop: int | None = None) -> SimResult:
     """Run ``sim`` (``stop`` steps, default all) with a progress bar."""
     steps = spec.steps if stop is None else min(stop, spec.steps)
     with progress.Progress(f"simulate {label or spec.name}", max(steps, 1)) as bar:
@@ -763,7 +766,7 @@ def run(sim: K.Simulation, spec: SimSpec, label: str, stop: int | None = None) -
             bar.update(done[0])
         try:
             return sim.run(stop, on_step=tick)
-        except K.SimulationError as err:
+        except particles.SimulationError as err:
             raise _located(err, spec) from None
 
 
@@ -868,12 +871,12 @@ def read_particles(ctx: GenContext) -> tuple[SimSpec, list[RenderSpec], ColourBy
     renders = read_render(p, ents)
     sphere_r = next((r.params["radius"] for r in renders if r.kind == "spheres"), 0.02)
     force_rng, _ = ctx.rng.spawn(2)
-    forces, force_spans = read_forces(p, ents, force_rng)
+    force_list, force_spans = read_forces(p, ents, force_rng)
     colliders = read_colliders(ctx, p, ents, sphere_r)
     integrator = Integrator(p.sym("integrator", "rk4", _INTEGRATORS))
     steps, h, _ = read_steps(p, f"particles '{ctx.decl.name}'", 1.0 / 240.0, 1.0,
                          ctx.decl.name_span, ctx.options.max_steps)
-    spec = SimSpec(kinds, forces, colliders, integrator, steps, h, pins=_particle_pins(p, ents),
+    spec = SimSpec(kinds, force_list, colliders, integrator, steps, h, pins=_particle_pins(p, ents),
                    name=ctx.decl.name, span=ctx.decl.name_span, force_spans=force_spans)
     trails = [r for r in renders if r.kind == "trails"]
     if trails:

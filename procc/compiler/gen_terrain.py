@@ -40,9 +40,9 @@ from procc.compiler import ir
 from procc.compiler.plugin import Built, GenContext, generator
 from procc.compiler.expr import (EXTERNAL_FUNCS, SYMBOL_FUNCS, Compiled, Ctx, ExprCompiler, Symbol,
                                  Value, describe, did_you_mean)
-from procc.compiler.kernels import noise as N
+from procc.compiler.kernels import noise
 from procc.compiler.kernels.heightfield import grid_cell
-from procc.compiler.kernels import terrain as T
+from procc.compiler.kernels import terrain
 from procc.compiler.props import Props, as_float, as_vec
 from procc.dsl import ast
 from procc.errors import EvalError, LimitExceeded, SourceSpan
@@ -161,12 +161,12 @@ def noise_function(spec: NoiseSpec, ctx: Ctx, default_frequency: float = 1.0) ->
     freq = _frequency(spec, ctx, default_frequency)
     seed = _seed(spec, ctx)
     if spec.inner is None:
-        basis = N.perlin if spec.kind == "perlin" else N.simplex
+        basis = noise.perlin if spec.kind == "perlin" else noise.simplex
 
         def base(x: np.ndarray, y: np.ndarray, z: np.ndarray | None = None) -> np.ndarray:
             if z is None:
-                return N.perlin(x * freq, y * freq, 0.0, seed=seed) if basis is N.perlin \
-                    else N.simplex(x * freq, y * freq, seed=seed)
+                return noise.perlin(x * freq, y * freq, 0.0, seed=seed) if basis is noise.perlin \
+                    else noise.simplex(x * freq, y * freq, seed=seed)
             return basis(x * freq, y * freq, z * freq, seed=seed)
         return base
     inner = noise_function(spec.inner, ctx)
@@ -178,13 +178,14 @@ def noise_function(spec: NoiseSpec, ctx: Ctx, default_frequency: float = 1.0) ->
     if spec.kind == "ridged":
         params["offset"] = _kw_float(spec, ctx, "offset", 1.0)
         params["sharpness"] = _kw_float(spec, ctx, "sharpness", 2.0)
-    kernel = {"fbm": N.fbm, "ridged": N.ridged, "billow": N.billow, "warp": N.warp}[spec.kind]
+    kernel = {"fbm": noise.fbm, "ridged": noise.ridged, "billow": noise.billow,
+              "warp": noise.warp}[spec.kind]
     amount = _kw_float(spec, ctx, "amount", 0.5) if spec.kind == "warp" else 0.0
 
     def combined(x: np.ndarray, y: np.ndarray, z: np.ndarray | None = None) -> np.ndarray:
         zz = None if z is None else z * freq
         if spec.kind == "warp":
-            return N.warp(inner, x * freq, y * freq, zz, amount, **params)
+            return noise.warp(inner, x * freq, y * freq, zz, amount, **params)
         return kernel(inner, x * freq, y * freq, zz, **params)
     return combined
 
@@ -252,8 +253,8 @@ def _basis_hook(compiler: ExprCompiler, e: ast.Call, args: list[Compiled],
         freq = _frequency(spec, ctx, 1.0)
         pts = [p * freq for p in pts]
         if name == "perlin":
-            return _result(N.perlin(*pts, seed=seed))
-        return _result(N.simplex(*pts, seed=seed))
+            return _result(noise.perlin(*pts, seed=seed))
+        return _result(noise.simplex(*pts, seed=seed))
     return run
 
 
@@ -296,13 +297,13 @@ def _grid_hook(compiler: ExprCompiler, e: ast.Call, args: list[Compiled],
         levels = max(1, math.ceil(math.log2(n - 1)))
         if name == "diamond_square":
             wrap = bool(_kw_float(spec, ctx, "wrap", 0.0))
-            h = T.diamond_square(levels, rough, rng, wrap=wrap, hurst=hurst, sigma=sigma)
+            h = terrain.diamond_square(levels, rough, rng, wrap=wrap, hurst=hurst, sigma=sigma)
         else:
             if "wrap" in kw:
                 raise EvalError("midpoint_displacement() cannot wrap; use diamond_square(wrap: on)",
                                 spans["wrap"])
-            h = T.midpoint_displacement_2d(levels, rough, rng, hurst=hurst, sigma=sigma)
-        return (T.normalise(_resample(h, n)) * 2.0 - 1.0).reshape(-1)
+            h = terrain.midpoint_displacement_2d(levels, rough, rng, hurst=hurst, sigma=sigma)
+        return (terrain.normalise(_resample(h, n)) * 2.0 - 1.0).reshape(-1)
     return run
 
 
@@ -315,8 +316,8 @@ def midpoint_profile(seed: int, levels: int, roughness: float) -> np.ndarray:
     """The 1D midpoint-displacement curve of ``midpoint1d``: ``2**levels + 1`` samples over
     [0, 1] from the stream ``default_rng(seed)``, rescaled to [-1, 1] (read-only, memoised: one
     curve however often an expression samples it)."""
-    h = T.midpoint_displacement_1d(levels, roughness, np.random.default_rng(seed))
-    out = T.normalise(h) * 2.0 - 1.0
+    h = terrain.midpoint_displacement_1d(levels, roughness, np.random.default_rng(seed))
+    out = terrain.normalise(h) * 2.0 - 1.0
     out.flags.writeable = False
     return out
 
@@ -577,11 +578,11 @@ def _height_grid(ctx: GenContext, p: Props, n: int) -> np.ndarray:
     it = p.item("height")
     if it is None:
         seed = extra["noise_seed"]
-        h = N.fbm(lambda a, b: N.perlin(a, b, 0.0, seed=seed), 4 * env["x"], 4 * env["z"],
-                  octaves=6, gain=0.5)
+        h = noise.fbm(lambda a, b: noise.perlin(a, b, 0.0, seed=seed), 4 * env["x"], 4 * env["z"],
+                      octaves=6, gain=0.5)
     else:
         h = sample_field(p, it, ctx.rng, env, extra, "the height")
-    return T.normalise(h.reshape(n, n))
+    return terrain.normalise(h.reshape(n, n))
 
 
 _EROSION_WORDS = ("kind", "iterations", "rate", "talus", "rain", "solubility", "evaporation",
@@ -620,15 +621,16 @@ def _erode(ctx: GenContext, p: Props, h: np.ndarray, size: np.ndarray) -> tuple[
         if kind == "thermal":
             talus = ep.num("talus", 35.0, lo=0.0, hi=89.0)
             rate = ep.num("rate", 0.25, lo=0.0, hi=0.5, lo_open=True)
-            h = T.thermal_erosion(h, iters, math.tan(math.radians(talus)) * cell / size[1], rate)
+            h = terrain.thermal_erosion(h, iters, math.tan(math.radians(talus)) * cell / size[1],
+                                        rate)
         else:
-            res = T.hydraulic_erosion(h, iters, ep.num("rain", 0.01, lo=0.0),
-                                      ep.num("solubility", 0.01, lo=0.0, hi=1.0),
-                                      ep.num("evaporation", 0.5, lo=0.0, hi=1.0), ctx.rng,
-                                      capacity=ep.num("capacity", 0.01, lo=0.0))
+            res = terrain.hydraulic_erosion(h, iters, ep.num("rain", 0.01, lo=0.0),
+                                            ep.num("solubility", 0.01, lo=0.0, hi=1.0),
+                                            ep.num("evaporation", 0.5, lo=0.0, hi=1.0), ctx.rng,
+                                            capacity=ep.num("capacity", 0.01, lo=0.0))
             h = res.height
         done.append(f"{kind} {iters}")
-    return (T.normalise(h) if done else h), done
+    return (terrain.normalise(h) if done else h), done
 
 
 def _water_level(p: Props) -> tuple[float | None, ast.Item | None]:
@@ -668,7 +670,8 @@ def _terrain_colors(ctx: GenContext, h: np.ndarray, slope_deg: np.ndarray, thres
     steep *= (h < thresholds[-1] + 0.02)[..., None]      # snow stays on steep peaks
     c = c * (1 - steep) + np.array(NAMED_COLORS["rock"]) * steep
     t = np.linspace(0.0, 24.0, n)
-    var = N.fbm(lambda a, b: N.perlin(a, b, 0.5, seed=seed), t[None, :], t[:, None], octaves=3)
+    var = noise.fbm(lambda a, b: noise.perlin(a, b, 0.5, seed=seed), t[None, :], t[:, None],
+                    octaves=3)
     return quantise(c * (1.0 + 0.2 * var[..., None]))
 
 
@@ -687,9 +690,9 @@ def triangle_heights(levels: int, roughness: float, rng: np.random.Generator) ->
     v = np.array([[0.0, corners[0], 0.0], [1.0, corners[1], 0.0], [0.0, corners[2], 1.0],
                   [1.0, corners[3], 1.0]])
     f = np.array([[0, 2, 1], [1, 2, 3]])
-    verts, _ = T.triangle_subdivision(v, f, levels, rng, amplitude=roughness,
-                                      roughness=roughness, direction=[0.0, 1.0, 0.0],
-                                      max_faces=2 * 4**levels)
+    verts, _ = terrain.triangle_subdivision(v, f, levels, rng, amplitude=roughness,
+                                            roughness=roughness, direction=[0.0, 1.0, 0.0],
+                                            max_faces=2 * 4**levels)
     n = 2**levels + 1
     col = np.rint(verts[:, 0] * (n - 1)).astype(np.int64)
     row = np.rint(verts[:, 2] * (n - 1)).astype(np.int64)
@@ -716,7 +719,7 @@ def _triangle_grid(ctx: GenContext, p: Props) -> tuple[np.ndarray, int]:
         raise EvalError(f"roughness must be below 1, got {rough:g}",
                         it.args[0].value.span if it else ctx.decl.name_span)
     small = min(levels, 2) if ctx.checking else levels      # check mode: a tiny terrain
-    return T.normalise(triangle_heights(small, rough, ctx.rng)), levels
+    return terrain.normalise(triangle_heights(small, rough, ctx.rng)), levels
 
 
 @generator("terrain")
@@ -741,8 +744,8 @@ def build_terrain(ctx: GenContext) -> Built:
                          f"terrain '{ctx.decl.name}'")
         h = _height_grid(ctx, p, min(n, 9) if ctx.checking else n)  # check mode: a tiny one
     h, erosion = _erode(ctx, p, h, size)
-    verts, normals, faces = T.heightfield_mesh(h, size)
-    slope_deg = np.degrees(np.arctan(T.slope(h, size)))
+    verts, normals, faces = terrain.heightfield_mesh(h, size)
+    slope_deg = np.degrees(np.arctan(terrain.slope(h, size)))
     level, water_it = _water_level(p)
     parts: list[ir.Placed] = []
     mat_it = p.item("material")
@@ -770,7 +773,7 @@ def build_terrain(ctx: GenContext) -> Built:
         parts.append(ir.Placed(box, ir.translate((0.0, (water_y + bottom) / 2, 0.0)),
                                material=water_material(ctx, p, water_it, ctx.name)))
     if p.boolean("export", False):
-        ctx.ev.assets[ctx.new_asset("_height.png")] = T.export_png16(h)
+        ctx.ev.assets[ctx.new_asset("_height.png")] = terrain.export_png16(h)
     sampler = TerrainSampler(h * size[1], slope_deg, tuple(float(s) for s in size), water_y)
     stats: dict[str, Any] = {
         "name": ctx.name, "kind": "terrain", "method": method, "resolution": n,
@@ -820,8 +823,8 @@ def build_planet(ctx: GenContext) -> Built:
     sub_it = p.item("subdivisions")
     _check_triangles(ctx, 20 * 4 ** subdiv, sub_it.span if sub_it else ctx.decl.name_span,
                      f"planet '{ctx.decl.name}'")
-    v, f = T.random_fault_planet(min(subdiv, 1) if ctx.checking else subdiv, faults, amp / radius,
-                                 ctx.rng, max_vertices=1 << 24)
+    v, f = terrain.random_fault_planet(min(subdiv, 1) if ctx.checking else subdiv, faults,
+                                       amp / radius, ctx.rng, max_vertices=1 << 24)
     r = np.linalg.norm(v, axis=1)
     lo, hi = float(r.min()), float(r.max())
     t = (r - lo) / (hi - lo) if hi > lo else np.full(len(r), 0.5)
@@ -908,12 +911,12 @@ def build_cloud(ctx: GenContext) -> Built:
     px, py, pz = (a.reshape(-1) for a in np.meshgrid(*axes, indexing="ij"))
     it = p.item("density")
     if it is None:
-        v = N.fbm(lambda a, b, c: N.perlin(a, b, c, seed=seed), 4 * px, 4 * py, 4 * pz,
-                  octaves=5)
+        v = noise.fbm(lambda a, b, c: noise.perlin(a, b, c, seed=seed), 4 * px, 4 * py, 4 * pz,
+                      octaves=5)
     else:
         env = {"x": px, "y": py, "z": pz}
         v = sample_field(p, it, ctx.rng, env, {"coords": "xyz", "noise_seed": seed}, "the density")
-    d = cloud_shape(T.normalise(v), px, py, pz).reshape(shape)
+    d = cloud_shape(terrain.normalise(v), px, py, pz).reshape(shape)
     peak = float(d.max())
     if peak > 0:
         d = d / peak
@@ -956,8 +959,8 @@ def build_rock(ctx: GenContext) -> Built:
     _check_triangles(ctx, 12 * 4 ** depth, d_it.span if d_it else ctx.decl.name_span,
                      f"rock '{ctx.decl.name}'")
     amp = p.num("amplitude", 0.12, lo=0.0, hi=0.9)
-    verts, faces = T.rock(size, rough, min(depth, 1) if ctx.checking else depth, ctx.rng,
-                          amplitude=amp, max_faces=1 << 24)
+    verts, faces = terrain.rock(size, rough, min(depth, 1) if ctx.checking else depth, ctx.rng,
+                                amplitude=amp, max_faces=1 << 24)
     faces = faces.astype(np.int32)
     normals = vertex_normals(verts, faces) if p.boolean("smooth", True) else None
     default = ir.Material(f"{ctx.name}.stone", color=(0.47, 0.44, 0.40), diffuse=0.8,

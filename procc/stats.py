@@ -24,7 +24,9 @@ def _clean(v: Any) -> Any:
     return v
 
 
-MAX_MESHED_PARTS = 5000     # solids with more parts than this are not meshed for stats
+# Solids with more parts than this are not meshed for stats (a level-3 Menger sponge is 8000
+# boxes and takes about 2 s; a level-4 one, 160 000, would take a minute).
+MAX_MESHED_PARTS = 50_000
 
 
 def _parts(scene: ir.Scene, placed: ir.Placed, depth: int = 0) -> int:
@@ -65,8 +67,9 @@ def _mesh(scene: ir.Scene, placed: ir.Placed) -> dict[str, Any]:
 
 
 def solid_stats(scene: ir.Scene) -> list[dict[str, Any]]:
-    """Triangles, volume, surface area and bbox (through manifold3d) of every placed primitive
-    or CSG solid; generators are measured once per declaration in `scene_stats`."""
+    """Triangles, watertight, volume, area and bbox of every placed primitive or CSG solid,
+    measured on the mesh the STL, OBJ and PLY exports write; generators are measured once per
+    declaration in `scene_stats`."""
     out = []
     for k, placed in enumerate(scene.objects):
         if isinstance(placed.shape, (ir.Ref, ir.Plane, ir.Medium, ir.JuliaFractal)):
@@ -77,15 +80,16 @@ def solid_stats(scene: ir.Scene) -> list[dict[str, Any]]:
 
 
 def scene_stats(scene: ir.Scene, solids: bool = True) -> dict[str, Any]:
-    """One JSON-ready dict: ``objects`` (one entry per generator), ``solids`` (one per placed
-    solid: triangles, volume, surface_area, bbox) and scene totals."""
+    """One JSON-ready dict: ``objects`` (one entry per generator; solid generators such as
+    ``ifs`` add triangles, watertight, volume and area), ``solids`` (one per placed solid:
+    triangles, watertight, volume, area, bbox) and scene totals."""
     objects = [_clean(dict(s)) for s in scene.stats]
     if solids:
         for obj in objects:
             if obj.get("kind") in SOLID_KINDS and obj["name"] in scene.declarations:
                 m = _mesh(scene, ir.Placed(ir.Ref(obj["name"])))
                 if m.pop("meshed"):
-                    obj.update({k: v for k, v in m.items() if k != "bbox"})
+                    obj.update({k: v for k, v in m.items() if k not in ("bbox", "surface_area")})
     return {
         "source": scene.source,
         "objects": objects,

@@ -109,6 +109,14 @@ def test_image_and_import_limits(proc_file: ProcFile, tmp_path: Path) -> None:
     assert "--max-imports" in deep.stderr
 
 
+def test_the_triangle_limit_reaches_the_mesh_backend(proc_file: ProcFile, tmp_path: Path) -> None:
+    src = proc_file("place sphere(1)\nplace box(1) at [3, 0, 0]\n")
+    assert run_procc(str(src), "-o", str(tmp_path / "ok.stl")).returncode == 0
+    low = run_procc(str(src), "-o", str(tmp_path / "low.stl"), "--max-triangles", "100")
+    assert low.returncode == 1 and "more than the limit of 100" in low.stderr
+    assert "--max-triangles N" in low.stderr and not (tmp_path / "low.stl").exists()
+
+
 def test_nesting_and_source_limits(proc_file: ProcFile) -> None:
     deep = proc_file("let x = " + "(" * 20 + "1" + ")" * 20 + "\nplace sphere(x)\n")
     assert run_procc("check", str(deep)).returncode == 0

@@ -36,6 +36,18 @@ plane and depth ``2 H`` behind it, where ``rho`` is the half-diagonal of the oth
 bounding box, ``s`` the signed distance of that box's centre from the plane and
 ``m = 1e-3 rho``.  Only its face on the plane meets the other operands.
 
+Precision of the files
+----------------------
+manifold3d works in float64; STL and glTF store float32 and OBJ and 3MF ten significant
+digits.  Rounding can merge two vertices a few 1e-10 apart or flatten a sliver triangle, and
+the file is then no longer watertight although the Manifold was.  ``export_solid`` rounds the
+mesh to both precisions, merges vertices by rounded position as a mesh reader does, and checks
+every edge is shared by two oppositely wound triangles and none is degenerate
+(``rounding_defects``).  Only if that fails is the Manifold given a coarser precision
+(``2**-21``, then ``2**-18`` of its extent) and ``remove_degenerates`` collapses what lies below
+it; features that small cannot be written anyway.  Parts that touch only along an edge stay
+non-manifold: that is the shape, not a rounding defect.
+
 Declarations are meshed once per builder and reused by every ``Ref`` and ``InstanceBatch``.
 Open (non-solid) meshes are kept aside as plain triangles where no boolean needs them.
 """
@@ -59,6 +71,8 @@ _MAX_CANDIDATES = 4_000_000   # candidate pairs tested at once when building the
 _MAX_OVERLAPS = 20_000_000    # overlapping pairs kept in the overlap graph
 _MIN_SEGMENTS = 3
 _MAX_SEGMENTS = 4096
+_CLEAN_PRECISIONS = (2.0 ** -21, 2.0 ** -18)   # relative precisions tried by export_solid
+_TEXT_DIGITS = 10             # significant digits of OBJ and 3MF coordinates (backends.mesh)
 
 Arrays = tuple[np.ndarray, np.ndarray]      # (V, 3) float64 vertices, (F, 3) int64 faces
 
@@ -437,11 +451,13 @@ class ManifoldBuilder:
     """
 
     def __init__(self, scene: ir.Scene, *, segments: int = 48,
-                 max_triangles: int = 20_000_000) -> None:
+                 max_triangles: int | None = None) -> None:
         if not isinstance(segments, (int, np.integer)) or not (
                 _MIN_SEGMENTS <= segments <= _MAX_SEGMENTS):
             raise BackendError(f"segments must be an integer in {_MIN_SEGMENTS}..{_MAX_SEGMENTS}, "
                                f"got {segments!r}")
+        if max_triangles is None:               # the run's limit (--max-triangles)
+            max_triangles = scene.max_triangles
         if max_triangles < 1:
             raise BackendError(f"max_triangles must be >= 1, got {max_triangles}")
         self.scene = scene
@@ -517,8 +533,9 @@ class ManifoldBuilder:
     def _count(self, n: int, faces: int, what: str) -> None:
         predicted = self._triangles + n * faces
         if predicted > self.max_triangles:
-            raise BackendError(f"{what} would need {predicted} triangles, more than the limit of "
-                               f"{self.max_triangles} (raise max_triangles or lower segments)")
+            raise BackendError(f"{what} would need {predicted:,} triangles, more than the limit of "
+                               f"{self.max_triangles:,}",
+                               hint="lower the detail, or raise the limit with --max-triangles N")
         self._triangles = predicted
 
     def _template(self, key: tuple[object, ...], make: Callable[[], Manifold]) -> Arrays:
@@ -1126,6 +1143,124 @@ def scene_manifold(scene: ir.Scene, *, segments: int = 48) -> Manifold:
 
 
 def scene_geometry(scene: ir.Scene, *, segments: int = 48,
-                   max_triangles: int = 20_000_000) -> SceneGeometry:
+                   max_triangles: int | None = None) -> SceneGeometry:
     """Solid union of the scene's objects plus its open surface meshes (see SceneGeometry)."""
     return ManifoldBuilder(scene, segments=segments, max_triangles=max_triangles).build_scene()
+
+
+# ---------------------------------------------------------------------------------------------
+# Export precision (see the module docstring).
+
+
+def weld(verts: np.ndarray, faces: np.ndarray) -> Arrays:
+    """One vertex per position: vertices at equal coordinates (parts of a solid that touch
+    at a point or along an edge) become the first of them; the order is otherwise kept.
+
+    Parameters
+    ----------
+    verts : ndarray, shape (V, 3)
+    faces : ndarray, shape (F, 3), integer
+
+    Returns
+    -------
+    vertices : ndarray, shape (U, 3)
+    faces : ndarray, shape (F, 3), int64
+    """
+    v = np.asarray(verts, dtype=float)
+    f = np.asarray(faces, dtype=np.int64).reshape(-1, 3)
+    if len(v) == 0:
+        return v.reshape(0, 3), f
+    _, first, inverse = np.unique(v, axis=0, return_index=True, return_inverse=True)
+    if len(first) == len(v):
+        return v, f
+    rank = np.empty(len(first), dtype=np.int64)
+    rank[np.argsort(first, kind="stable")] = np.arange(len(first))
+    return v[np.sort(first)], rank[inverse.reshape(-1)][f]
+
+
+def round_significant(a: np.ndarray, digits: int) -> np.ndarray:
+    """``a`` rounded to ``digits`` significant decimal digits (what ``%.{digits}g`` keeps)."""
+    a = np.asarray(a, dtype=float)
+    mag = np.abs(a)
+    exp = np.floor(np.log10(np.where(mag > 0, mag, 1.0)))
+    scale = 10.0 ** (digits - 1 - exp)
+    return np.where(mag > 0, np.round(a * scale) / scale, 0.0)
+
+
+def rounding_defects(verts: np.ndarray, faces: np.ndarray, *,
+                     exact: bool = False) -> dict[str, int]:
+    """What a mesh reader finds in a file of this mesh: the worse of float32 and 10 digits.
+
+    Vertices are rounded and merged by rounded position, as trimesh and slicers do.
+
+    Parameters
+    ----------
+    verts : ndarray, shape (V, 3)
+    faces : ndarray, shape (F, 3), integer
+    exact : bool
+        Merge by exact position instead (no rounding): the baseline that rounding adds to.
+
+    Returns
+    -------
+    dict
+        ``merged`` (vertices lost to merging), ``degenerate`` (triangles with a repeated
+        vertex or of zero area), ``open_edges`` (shared by one face), ``nonmanifold_edges``
+        (by more than two), ``misoriented_edges`` (two faces running the same way).
+    """
+    f = np.asarray(faces, dtype=np.int64).reshape(-1, 3)
+    v = np.asarray(verts, dtype=float)
+    out = dict.fromkeys(_DEFECTS, 0)
+    if len(f) == 0:
+        return out
+    roundings = [v] if exact else [v.astype(np.float32).astype(float),
+                                   round_significant(v, _TEXT_DIGITS)]
+    for r in roundings:
+        uniq, inverse = np.unique(r, axis=0, return_inverse=True)
+        g = inverse.reshape(-1)[f]
+        found = _topology_defects(uniq, g)
+        found["merged"] = len(np.unique(f)) - len(np.unique(g))
+        out = {k: max(out[k], found[k]) for k in _DEFECTS}
+    return out
+
+
+def _topology_defects(v: np.ndarray, f: np.ndarray) -> dict[str, int]:
+    a, b, c = v[f[:, 0]], v[f[:, 1]], v[f[:, 2]]
+    area = np.linalg.norm(np.cross(b - a, c - a), axis=1)
+    repeated = (f[:, 0] == f[:, 1]) | (f[:, 1] == f[:, 2]) | (f[:, 2] == f[:, 0])
+    directed = np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]])
+    n = max(len(v), 1)
+    lo, hi = directed.min(axis=1), directed.max(axis=1)
+    _, ucount = np.unique(lo * n + hi, return_counts=True)
+    _, dcount = np.unique(directed[:, 0] * n + directed[:, 1], return_counts=True)
+    return {"degenerate": int(np.count_nonzero(repeated | (area == 0))),
+            "open_edges": int(np.count_nonzero(ucount == 1)),
+            "nonmanifold_edges": int(np.count_nonzero(ucount > 2)),
+            "misoriented_edges": int(np.count_nonzero(dcount > 1))}
+
+
+_DEFECTS = ("merged", "degenerate", "open_edges", "nonmanifold_edges", "misoriented_edges")
+
+
+def export_solid(m: Manifold) -> Manifold:
+    """``m`` ready to be written to a mesh file (see the module docstring).
+
+    Returns ``m`` itself when rounding adds no defect to those its exactly merged mesh has
+    (parts touching at a point or along an edge); otherwise the copy, cleaned at a coarser
+    precision, with the fewest defects (``m`` if none is better).
+    """
+    if m.is_empty():
+        return m
+    v, f = mesh_arrays(m)
+    base = sum(rounding_defects(v, f, exact=True).values())
+    best, worst = m, sum(rounding_defects(v, f).values())
+    for precision in _CLEAN_PRECISIONS:
+        if worst <= base:
+            break
+        try:
+            cleaned = _check(m.with_precision(precision).remove_degenerates(), "a clean-up")
+        except BackendError:
+            continue
+        count = sum(rounding_defects(*mesh_arrays(cleaned)).values())
+        if count < worst:
+            best, worst = cleaned, count
+    return best

@@ -2,8 +2,11 @@
 
 Geometry comes from procc.backends.manifold: every closed object is unioned by manifold3d;
 open surface meshes (``ir.Mesh(solid=False)``) outside CSG are appended as they are.  The solid
-part is validated (every edge shared by exactly two faces of opposite orientation) before
-anything is written.
+part is validated (every edge shared by exactly two faces of opposite orientation), made safe
+for the files' precision (``manifold.export_solid``: no vertices merged and no triangle
+flattened by rounding to float32 or ten digits) and welded (one vertex per position) before
+anything is written.  The last scene's mesh is kept, so writing one scene to several formats
+meshes it once.
 
 Coordinates
 -----------
@@ -57,18 +60,47 @@ class _Geometry:
     open_faces: np.ndarray
 
 
+# The last scene meshed, so that writing one scene to several formats meshes it once.
+_LAST: list[tuple[ir.Scene, int, _Geometry]] = []
+
+
 def _geometry(scene: ir.Scene, segments: int) -> _Geometry:
+    for known, segs, g in _LAST:
+        if known is scene and segs == segments:
+            return g
+    g = _build_geometry(scene, segments)
+    _LAST[:] = [(scene, segments, g)]
+    return g
+
+
+def _build_geometry(scene: ir.Scene, segments: int) -> _Geometry:
+    """The written mesh: the solid part checked, made safe for the files' precision and welded
+    (one vertex per position), then the open surfaces."""
     geo = mf.scene_geometry(scene, segments=segments)
-    sv, sf = mf.mesh_arrays(geo.solid)
+    solid = mf.export_solid(geo.solid)
+    sv, sf = mf.mesh_arrays(solid)
     if len(sf):
         validate_mesh(sv, sf, solid=True)
-    ov, of = geo.open_vertices, geo.open_faces.astype(np.int64)
+    sv, sf = mf.weld(sv, sf)
+    ov, of = geo.open_vertices, _without_flat(geo.open_vertices, geo.open_faces)
     verts = np.concatenate([sv, ov]) if len(ov) else sv
-    faces = np.concatenate([sf.astype(np.int64), of + len(sv)]) if len(of) else sf.astype(np.int64)
+    faces = np.concatenate([sf, of + len(sv)]) if len(of) else sf
     if len(faces) == 0:
         raise BackendError("the scene has nothing that can be meshed (no solid objects or "
                            "surface meshes)")
-    return _Geometry(geo.solid, verts, faces, len(sf), ov, of)
+    return _Geometry(solid, verts, faces, len(sf), ov, of)
+
+
+def _without_flat(v: np.ndarray, f: np.ndarray) -> np.ndarray:
+    """Faces (F', 3) int64 of an open surface without the triangles of zero area in float64,
+    float32 or 10 digits (a petal's tip, a collapsed cloth cell): a file reader would find them
+    degenerate, and an open surface loses no coverage by dropping them."""
+    f = np.asarray(f, dtype=np.int64).reshape(-1, 3)
+    keep = np.ones(len(f), dtype=bool)
+    for r in (v, v.astype(np.float32).astype(float), mf.round_significant(v, 10)):
+        t = r[f]
+        keep &= np.any(np.cross(t[:, 1] - t[:, 0], t[:, 2] - t[:, 0]) != 0, axis=1)
+    return f[keep]
 
 
 # ---------------------------------------------------------------------------------------------
@@ -128,14 +160,18 @@ def validate_mesh(vertices: np.ndarray, faces: np.ndarray, *,
 
 
 def mesh_stats(scene: ir.Scene, *, segments: int = 48) -> dict[str, Any]:
-    """Triangle count, volume, area and bounding box of a scene's mesh.
+    """Triangle count, watertightness, volume, area and bounding box of a scene's mesh, all
+    measured on the mesh that ``export_mesh`` writes.
 
     Returns
     -------
     dict
-        ``triangles`` (solid and open surfaces), ``volume`` and ``surface_area`` of the solid
-        union (open surfaces add their one-sided area), ``bbox``
-        ``[[xmin, ymin, zmin], [xmax, ymax, zmax]]`` in procc's coordinates (y up).
+        ``triangles`` (solid and open surfaces); ``watertight``: a reader of the STL, OBJ or
+        PLY file (which merges vertices by rounded position) finds every edge shared by
+        exactly two triangles wound in opposite directions and no triangle of zero area;
+        ``volume`` and ``area`` of the solid union (open surfaces add their one-sided area;
+        ``surface_area`` is the same number); ``bbox`` ``[[xmin, ymin, zmin], [xmax, ymax,
+        zmax]]`` in procc's coordinates (y up).
     """
     g = _geometry(scene, segments)
     ov, of = g.open_vertices, g.open_faces
@@ -143,8 +179,10 @@ def mesh_stats(scene: ir.Scene, *, segments: int = 48) -> dict[str, Any]:
     if len(of):
         open_area = float(np.linalg.norm(np.cross(ov[of[:, 1]] - ov[of[:, 0]],
                                                   ov[of[:, 2]] - ov[of[:, 0]]), axis=1).sum() / 2)
-    return {"triangles": int(len(g.faces)), "volume": float(g.solid.volume()),
-            "surface_area": float(g.solid.surface_area()) + open_area,
+    defects = mf.rounding_defects(g.vertices, g.faces)
+    area = float(g.solid.surface_area()) + open_area
+    return {"triangles": int(len(g.faces)), "watertight": not any(defects.values()),
+            "volume": float(g.solid.volume()), "area": area, "surface_area": area,
             "bbox": [g.vertices.min(axis=0).tolist(), g.vertices.max(axis=0).tolist()]}
 
 

@@ -341,7 +341,7 @@ def test_recursive_declaration_is_an_error() -> None:
 def test_triangle_limit_names_the_predicted_size() -> None:
     batch = ir.SphereBatch(np.zeros((10_000, 3)), np.ones(10_000), np.zeros(10_000, np.int32))
     b = mf.ManifoldBuilder(ir.Scene(), segments=48, max_triangles=100_000)
-    with pytest.raises(BackendError, match="11520000 triangles"):
+    with pytest.raises(BackendError, match="11,520,000 triangles"):
         b.build(P(batch))
 
 
@@ -355,3 +355,66 @@ def test_mesh_arrays_and_scene_manifold() -> None:
     assert f.dtype == np.int32 and f.shape == (m.num_tri(), 3)
     signed = np.einsum("ij,ij->i", v[f[:, 0]], np.cross(v[f[:, 1]], v[f[:, 2]])).sum() / 6
     assert signed == pytest.approx(m.volume(), rel=1e-12) and signed > 0
+
+
+# ---------------------------------------------------------------------------------------------
+# Export precision: welding, rounding defects and the clean-up before writing.
+
+SLIVER = ir.Csg(ir.CsgOp.DIFFERENCE, (P(ir.Box((2.0, 2.0, 2.0))),
+                                      P(ir.Box((2.0, 2.0, 2.0)), ir.translate((1e-9, 0.5, 0.5)))))
+
+
+def test_weld_merges_equal_positions_and_keeps_the_order() -> None:
+    v = np.array([[0.0, 0, 0], [1, 0, 0], [0, 1, 0], [1, 0, 0], [2, 0, 0], [1, 1, 0]])
+    f = np.array([[0, 1, 2], [3, 4, 5]])
+    wv, wf = mf.weld(v, f)
+    assert wv.tolist() == [[0, 0, 0], [1, 0, 0], [0, 1, 0], [2, 0, 0], [1, 1, 0]]
+    assert wf.tolist() == [[0, 1, 2], [1, 3, 4]]
+    assert np.array_equal(wv[wf], v[f])
+    same_v, same_f = mf.weld(v[:3], f[:1])
+    assert np.array_equal(same_v, v[:3]) and same_f.tolist() == [[0, 1, 2]]
+
+
+def test_round_significant_matches_printf() -> None:
+    a = np.array([2 / 3, -1e-7 / 3, 12345.678901234, 0.0, 1.0 + 2e-12])
+    expected = np.array([float(f"{x:.10g}") for x in a])
+    assert np.array_equal(mf.round_significant(a, 10), expected)
+
+
+def test_a_sliver_that_float32_flattens_is_cleaned_before_export() -> None:
+    m = solid(SLIVER)
+    v, f = mf.mesh_arrays(m)
+    assert not any(mf.rounding_defects(v, f, exact=True).values())   # fine in float64
+    found = mf.rounding_defects(v, f)
+    assert found["degenerate"] > 0 and found["merged"] > 0           # broken in float32
+    clean = mf.export_solid(m)
+    cv, cf = mf.mesh_arrays(clean)
+    assert not any(mf.rounding_defects(cv, cf).values())
+    # only the 1e-9 slab went: the volume of the 2x2x2 box minus the 2 x 1.5 x 1.5 overlap
+    assert clean.volume() == pytest.approx(8 - 2 * 1.5 * 1.5, abs=1e-8)
+
+
+def test_a_clean_solid_is_exported_as_it_is() -> None:
+    m = solid(ir.Sphere(1.0), segments=24)
+    assert mf.export_solid(m) is m
+
+
+def test_edge_contact_is_a_defect_of_the_shape_not_of_rounding() -> None:
+    pair = ir.Group((P(ir.Box((1.0, 1.0, 1.0))), P(ir.Box((1.0, 1.0, 1.0)),
+                                                    ir.translate((1.0, 1.0, 0.0)))))
+    m = solid(pair)
+    assert mf.export_solid(m) is m                  # nothing a clean-up could mend
+    v, f = mf.mesh_arrays(m)
+    exact = mf.rounding_defects(v, f, exact=True)
+    assert exact["nonmanifold_edges"] == 1 and exact["merged"] == 2
+    assert mf.rounding_defects(v, f) == exact
+
+
+def test_menger_level2_instances_survive_rounding() -> None:
+    s = 1 / 9
+    mats = np.stack([ir.translate((c + 0.5) * s - 0.5) @ ir.scale(s) for c in menger_cells(2)])
+    scene = ir.Scene(declarations={"cell": P(ir.Box((1.0, 1.0, 1.0)))})
+    m = mf.ManifoldBuilder(scene).build(P(ir.InstanceBatch("cell", mats)))
+    v, f = mf.mesh_arrays(m)
+    assert not any(mf.rounding_defects(v, f).values())
+    assert mf.export_solid(m) is m

@@ -269,3 +269,94 @@ def test_bad_requests_raise() -> None:
         mesh.export_mesh(ir.Scene(), "stl")
     with pytest.raises(BackendError, match="only in POV-Ray"):
         mesh.export_mesh(scene_of(P(ir.JuliaFractal((0.1, 0.2, 0.3, 0.0)))), "stl")
+
+
+# ---------------------------------------------------------------------------------------------
+# What a mesh reader sees: welded vertices, rounding, watertightness in the stats.
+
+SLIVER = scene_of(P(ir.Csg(ir.CsgOp.DIFFERENCE, (
+    P(ir.Box((2.0, 2.0, 2.0))), P(ir.Box((2.0, 2.0, 2.0)), ir.translate((1e-9, 0.5, 0.5)))))))
+EDGE_PAIR = scene_of(P(ir.Box((1.0, 1.0, 1.0))),
+                     P(ir.Box((1.0, 1.0, 1.0)), ir.translate((1.0, 1.0, 0.0))))
+CORNER_PAIR = scene_of(P(ir.Box((1.0, 1.0, 1.0))),
+                       P(ir.Box((1.0, 1.0, 1.0)), ir.translate((1.0, 1.0, 1.0))))
+
+
+def merged_edges(tri: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Faces of STL triangles (T, 3, 3) on vertices merged by position, and edge counts."""
+    _, inverse = np.unique(tri.reshape(-1, 3), axis=0, return_inverse=True)
+    f = inverse.reshape(-1, 3)
+    e = np.sort(np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]]), axis=1)
+    _, counts = np.unique(e, axis=0, return_counts=True)
+    return f, counts
+
+
+def test_a_float32_sliver_does_not_reach_the_stl() -> None:
+    tri = read_stl(mesh.export_mesh(SLIVER, "stl"))
+    area = np.linalg.norm(np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]), axis=1)
+    assert np.all(area > 0)
+    f, counts = merged_edges(tri)
+    assert np.all(counts == 2) and len(np.unique(f)) == len(np.unique(tri.reshape(-1, 3), axis=0))
+    v, pf = read_ply(mesh.export_mesh(SLIVER, "ply"))
+    assert signed_volume(v, pf) == pytest.approx(8 - 2 * 1.5 * 1.5, abs=1e-8)
+    stats = mesh.mesh_stats(SLIVER)
+    assert stats["watertight"] is True and stats["volume"] == pytest.approx(3.5, abs=1e-8)
+
+
+def test_parts_touching_at_a_corner_share_one_vertex() -> None:
+    for fmt, read in (("obj", read_obj), ("ply", read_ply)):
+        v, f = read(mesh.export_mesh(CORNER_PAIR, fmt))
+        assert len(v) == 15 and len(np.unique(v, axis=0)) == 15      # 8 + 8 corners, 1 shared
+        assert mesh.validate_mesh(v, f)["watertight"]
+    stats = mesh.mesh_stats(CORNER_PAIR)
+    assert stats["watertight"] is True and stats["volume"] == pytest.approx(2.0, rel=1e-15)
+
+
+def test_an_edge_contact_is_reported_not_watertight() -> None:
+    v, f = read_obj(mesh.export_mesh(EDGE_PAIR, "obj"))
+    assert len(v) == 14 and mesh.validate_mesh(v, f)["nonmanifold_edges"] == 1
+    stats = mesh.mesh_stats(EDGE_PAIR)
+    assert stats["watertight"] is False and stats["volume"] == pytest.approx(2.0, rel=1e-15)
+
+
+def test_stats_report_watertight_and_area() -> None:
+    stats = mesh.mesh_stats(DYADIC)
+    assert stats["watertight"] is True
+    assert stats["area"] == stats["surface_area"] == pytest.approx(
+        mf.scene_manifold(DYADIC).surface_area(), rel=1e-15)
+    leaf = ir.Mesh(np.array([[0.0, 0, 0], [1, 0, 0], [0, 1, 0]]), np.array([[0, 1, 2]], np.int32),
+                   solid=False)
+    assert mesh.mesh_stats(scene_of(P(ir.Box((1.0, 1.0, 1.0))), P(leaf)))["watertight"] is False
+
+
+def test_one_scene_written_to_several_formats_is_meshed_once(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    calls = []
+    real = mf.scene_geometry
+
+    def counting(scene: ir.Scene, **kw: object) -> mf.SceneGeometry:
+        calls.append(scene)
+        return real(scene, **kw)  # type: ignore[arg-type]
+
+    monkeypatch.setattr(mf, "scene_geometry", counting)
+    scene = scene_of(P(ir.Box((1.0, 2.0, 3.0))))
+    outputs = [mesh.export_mesh(scene, fmt) for fmt in ("stl", "obj", "ply")]
+    assert len(calls) == 1
+    assert mesh.mesh_stats(scene)["volume"] == pytest.approx(6.0)
+    assert len(calls) == 1
+    mesh.export_mesh(scene, "stl", segments=24)                 # other segments: meshed again
+    other = scene_of(P(ir.Box((1.0, 2.0, 3.0))))
+    assert mesh.export_mesh(other, "stl") == outputs[0]        # an equal scene: same bytes
+    assert len(calls) == 3
+
+
+def test_flat_triangles_of_open_surfaces_are_dropped() -> None:
+    # a fan with a collapsed tip (zero area) and one flattened only by float32 rounding
+    v = np.array([[0.0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 1, 0], [2, 1, 0], [3, 1 + 1e-9, 0]])
+    f = np.array([[0, 1, 2], [1, 2, 3], [2, 4, 5]], np.int32)
+    leaf = ir.Mesh(v, f, solid=False)
+    scene = scene_of(P(leaf))
+    assert len(read_stl(mesh.export_mesh(scene, "stl"))) == 1
+    ov, of = read_obj(mesh.export_mesh(scene, "obj"))
+    assert of.tolist() == [[2, 1, 0]]                      # re-wound for z up, see the docstring
+    assert mesh.mesh_stats(scene)["triangles"] == 1

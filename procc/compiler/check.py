@@ -128,7 +128,8 @@ class _Checker:
             first = it.args[0].value if it.args else None
             if isinstance(first, ast.Name):
                 self.err(f"unknown property '{first.dotted}' in {where}", first.span,
-                         did_you_mean(first.dotted, sorted(schema)))
+                         did_you_mean(first.dotted, sorted(schema)) or
+                         f"properties here: {', '.join(sorted(schema)[:14])}")
             else:
                 self.err(f"a value without a property name in {where}", it.span,
                          f"properties here: {', '.join(sorted(schema)[:12])}")

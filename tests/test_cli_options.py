@@ -185,6 +185,7 @@ def test_progress_in_a_log_is_one_line_per_stage_with_its_time(monkeypatch: pyte
                                                                 ) -> None:
     clock = _Clock()
     monkeypatch.setattr(progress.time, "monotonic", clock)
+    monkeypatch.setattr(progress, "_enabled", None)      # (an in-process cli.main may set it)
     monkeypatch.setenv("PROCC_PROGRESS", "log")
     out = io.StringIO()
     with progress.Progress("simulate rain", 100, out) as bar:
@@ -206,6 +207,7 @@ def test_progress_in_a_log_is_one_line_per_stage_with_its_time(monkeypatch: pyte
 def test_progress_on_a_terminal_is_a_bar_with_an_eta(monkeypatch: pytest.MonkeyPatch) -> None:
     clock = _Clock()
     monkeypatch.setattr(progress.time, "monotonic", clock)
+    monkeypatch.setattr(progress, "_enabled", None)
     monkeypatch.setenv("PROCC_PROGRESS", "bar")
     out = io.StringIO()
     with progress.Progress("render", 200, out) as bar:

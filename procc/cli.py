@@ -223,7 +223,10 @@ def _sources_of(err: ProcError) -> dict[str, str]:
             if os.path.isfile(path) or path.startswith(STDLIB_PREFIX):
                 try:
                     out[path] = read_source(path)
-                except (OSError, ProcError):
+                except ProcError:          # not UTF-8: show the line with the bad bytes marked
+                    with contextlib.suppress(OSError), open(path, "rb") as f:
+                        out[path] = f.read().decode("utf-8", errors="replace")
+                except OSError:
                     pass
     return out
 

@@ -56,7 +56,7 @@ def test_text_with_nul_bytes(tmp_path: Path) -> None:
 def test_non_utf8_text(tmp_path: Path) -> None:
     data = "// a scene\nplace sphere(1) // café\n".encode("latin-1")
     err = _fails_cleanly(tmp_path, _write(tmp_path, data))
-    assert err.startswith("bad.proc:2:1: error: this is not a UTF-8 text file")
+    assert err.startswith("bad.proc:2:23: error: this is not a UTF-8 text file")
 
 
 def test_ten_megabytes_of_nested_brackets(tmp_path: Path) -> None:

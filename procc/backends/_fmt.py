@@ -10,12 +10,31 @@ import numpy as np
 
 _IDENT_BAD = re.compile(r"[^A-Za-z0-9_]")
 
+# The largest magnitude a backend writes: far past any scene (POV-Ray already treats bounds
+# past 2e10 as infinite), and small enough that the squares and cubes the backends form
+# (extents, lengths, determinants) stay finite.
+MAX_COORD = 1e30
+
+
+def check_finite(a: np.ndarray | float, what: str = "coordinates") -> None:
+    """Raise ValueError unless every number of ``a`` is finite and within ±``MAX_COORD``."""
+    arr = np.asarray(a, dtype=float)
+    if arr.size == 0:
+        return
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"non-finite {what} (NaN or infinity)")
+    big = float(np.abs(arr).max())
+    if big > MAX_COORD:
+        raise ValueError(f"{what} as large as {big:.3g} (the limit is ±{MAX_COORD:g})")
+
 
 def num(x: float, digits: int = 10) -> str:
     """Format a float with up to ``digits`` significant digits; no ``-0``, no exponent surprises."""
     x = float(x)
     if not math.isfinite(x):
         raise ValueError(f"cannot write a non-finite number ({x})")
+    if abs(x) > MAX_COORD:
+        raise ValueError(f"a number as large as {x:.3g} (the limit is ±{MAX_COORD:g})")
     if x == 0.0:
         return "0"
     s = f"{x:.{digits}g}"
@@ -33,8 +52,7 @@ def vec(v: Iterable[float], digits: int = 10, brackets: str = "<>") -> str:
 def array_rows(a: np.ndarray, digits: int = 8, brackets: str = "<>", per_line: int = 4) -> str:
     """Format an (N, k) array as comma-separated vectors, a few per line, vectorised."""
     a = np.asarray(a, dtype=float)
-    if a.size and not np.all(np.isfinite(a)):
-        raise ValueError("cannot write non-finite coordinates")
+    check_finite(a)
     flat = np.char.mod(f"%.{digits}g", np.where(a == 0, 0.0, a).ravel()).reshape(a.shape)
     items = [brackets[0] + ",".join(row) + brackets[1] for row in flat.tolist()]
     lines = [",".join(items[i:i + per_line]) for i in range(0, len(items), per_line)]
@@ -54,3 +72,18 @@ def ident(name: str, prefix: str = "P_") -> str:
     """Sanitise a source name into an identifier valid in POV-Ray SDL and OpenSCAD."""
     clean = _IDENT_BAD.sub("_", name)
     return prefix + clean
+
+
+def unique_idents(names: Iterable[str], prefix: str, taken: set[str]) -> dict[str, str]:
+    """Sanitise source names into distinct identifiers: ``nsx.tree`` and ``nsx_tree`` both
+    sanitise to ``P_nsx_tree``, so the later one (in ``names`` order) becomes ``P_nsx_tree_2``
+    (``_3`` … while taken).  ``taken`` gains every identifier chosen."""
+    out: dict[str, str] = {}
+    for name in names:
+        base = ident(name, prefix)
+        cand, k = base, 2
+        while cand in taken:
+            cand, k = f"{base}_{k}", k + 1
+        taken.add(cand)
+        out[name] = cand
+    return out

@@ -46,7 +46,7 @@ from typing import Callable
 import numpy as np
 
 from procc.backends import manifold as mf
-from procc.backends._fmt import array_rows, ident, int_rows, num, vec
+from procc.backends._fmt import array_rows, check_finite, int_rows, num, unique_idents, vec
 from procc.compiler import ir
 from procc.errors import BackendError
 
@@ -63,6 +63,13 @@ class _Ctx:
     segments: int
     used: set[str] = field(default_factory=set)
     builder: mf.ManifoldBuilder | None = None
+    modules: dict[str, str] = field(default_factory=dict)
+    owners: list[str] = field(default_factory=list)     # names of the objects being written
+
+    def __post_init__(self) -> None:
+        # one module name per declaration, distinct even where two names sanitise alike
+        # (an imported `nsx.tree` and a local `nsx_tree`)
+        self.modules = unique_idents(self.scene.declarations, "P_", set())
 
     def geometry(self) -> mf.ManifoldBuilder:
         """A manifold builder, for the bounding boxes that half-space boxes need."""
@@ -93,6 +100,14 @@ def _matrix(m: np.ndarray) -> str:
     return "[" + ", ".join(_v(row) for row in np.asarray(m, dtype=float)) + "]"
 
 
+def _checked(a: np.ndarray, what: str) -> None:
+    """``_fmt.check_finite`` as a BackendError."""
+    try:
+        check_finite(a, what)
+    except ValueError as exc:
+        raise BackendError(str(exc)) from None
+
+
 def _fill(template: str, values: np.ndarray) -> list[str]:
     """Format ``template`` (``#`` per column) for every row of ``values``, vectorised.
 
@@ -101,8 +116,7 @@ def _fill(template: str, values: np.ndarray) -> list[str]:
     vals = np.asarray(values, dtype=float)
     if vals.size == 0:
         return []
-    if not np.all(np.isfinite(vals)):
-        raise BackendError("cannot write non-finite numbers")
+    _checked(vals, "numbers")
     rows = _denoise(vals.reshape(len(vals), -1))
     strs = np.char.mod("%.10g", np.where(rows == 0, 0.0, rows))
     for a, b in (("e+0", "e"), ("e+", "e"), ("e-0", "e-")):
@@ -139,6 +153,7 @@ def scad_transform(m: np.ndarray) -> str:
     m = np.asarray(m, dtype=float)
     if m.shape != (4, 4) or not np.all(np.isfinite(m)):
         raise BackendError("a transform must be a finite 4x4 matrix")
+    _checked(m, "transform numbers")
     if ir.is_identity(m):
         return ""
     lin, t = m[:3, :3], m[:3, 3]
@@ -267,6 +282,8 @@ def emit_cone_batch(s: ir.ConeBatch, ctx: _Ctx) -> list[str]:
     except ValueError as exc:
         raise BackendError(str(exc)) from None
     n = len(a)
+    for arr, what in ((a, "segment starts"), (b, "segment ends"), (r0, "radii"), (r1, "radii")):
+        _checked(arr, what)
     cols = np.array(_batch_colors(ctx, n, mi, s.materials), dtype=object)
     length = np.linalg.norm(b - a, axis=1)
     keep = (length > 0) & ((r0 > 0) | (r1 > 0))
@@ -319,7 +336,7 @@ def emit_ref(s: ir.Ref, ctx: _Ctx) -> list[str]:
     if s.name not in ctx.scene.declarations:
         raise BackendError(f"unknown declaration '{s.name}'")
     ctx.used.add(s.name)
-    return [f"{ident(s.name)}();"]
+    return [f"{ctx.modules[s.name]}();"]
 
 
 def emit_instance_batch(s: ir.InstanceBatch, ctx: _Ctx) -> list[str]:
@@ -352,6 +369,8 @@ _EMITTERS: dict[type, Callable[..., list[str]]] = {
 
 def _placed(p: ir.Placed, ctx: _Ctx) -> list[str]:
     """One placed shape as one OpenSCAD statement (lines); errors get the shape's span."""
+    if p.name:
+        ctx.owners.append(p.name)
     try:
         emitter = _EMITTERS.get(type(p.shape))
         if emitter is None:
@@ -359,9 +378,26 @@ def _placed(p: ir.Placed, ctx: _Ctx) -> list[str]:
         stmt = emitter(p.shape, ctx)
         return _prefix(scad_transform(p.transform) + _color(ctx, p.material), stmt)
     except BackendError as exc:
-        raise exc.with_span(p.origin)
+        raise _named(exc, p, ctx).with_span(p.origin)
     except ValueError as exc:
-        raise BackendError(f"cannot write {type(p.shape).__name__}: {exc}", p.origin) from None
+        raise _named(BackendError(str(exc)), p, ctx).with_span(p.origin) from None
+    finally:
+        if p.name:
+            ctx.owners.pop()
+
+
+def _named(exc: BackendError, p: ir.Placed, ctx: _Ctx) -> BackendError:
+    """Say which object an error comes from, once, at the innermost shape: ``cannot write
+    object 'x' (Mesh): …`` or ``cannot write an unnamed ConeBatch inside 'x': …``."""
+    if getattr(exc, "named", False) or exc.message.startswith("declaration '"):
+        return exc
+    kind = type(p.shape).__name__
+    what = (f"object '{p.name}' ({kind})" if p.name else f"an unnamed {kind}"
+            + (f" inside '{ctx.owners[-2 if p.name else -1]}'" if ctx.owners else ""))
+    exc.message = f"cannot write {what}: {exc.message}"
+    exc.args = (exc.message,)
+    exc.named = True                 # type: ignore[attr-defined]
+    return exc
 
 
 # ---------------------------------------------------------------------------------------------
@@ -412,7 +448,7 @@ def _modules(ctx: _Ctx) -> list[str]:
     out: list[str] = []
     for name in ctx.scene.declarations:
         if name in bodies:
-            out += _block(f"module {ident(name)}()", bodies[name]) + [""]
+            out += _block(f"module {ctx.modules[name]}()", bodies[name]) + [""]
     return out
 
 
@@ -513,5 +549,6 @@ def emit_scad(scene: ir.Scene, *, mode: str = "auto", segments: int = 48) -> str
     if mode == "auto":
         total, largest = count_primitives(scene)
         mode = "csg" if total <= AUTO_LIMIT and largest <= AUTO_LIMIT else "mesh"
-    body = _emit_csg(scene, segments) if mode == "csg" else _emit_mesh(scene, segments)
+    with np.errstate(all="ignore"):        # every number is checked before it is written
+        body = _emit_csg(scene, segments) if mode == "csg" else _emit_mesh(scene, segments)
     return "\n".join(_header(scene, mode, int(segments)) + body).rstrip("\n") + "\n"

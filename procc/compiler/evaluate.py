@@ -7,8 +7,11 @@ of arguments, which is declared in the scene and instanced wherever it is placed
 
 from __future__ import annotations
 
+import dataclasses
+import hashlib
 import itertools
 import math
+import re
 import os
 
 from typing import Any, Callable, Iterator
@@ -74,7 +77,7 @@ class Evaluator:
         for decl in self.main.decls.values():   # and bad materials
             if decl.kind == "material" and not decl.formals:
                 self.guard(build_material, DeclRef(decl, self.main), decl.name,
-                           self.options.seed)
+                           self.options.seed, {})
         settings = self.guard(self.scene_settings) or {}
         if self.options.check_only:
             objects = [o for s in self.main.module.statements
@@ -133,6 +136,8 @@ class Evaluator:
             if arr is None or arr.shape[-1] != 3 or arr.ndim > 2:
                 raise EvalError(f"'sky' must be a colour [r, g, b] or a list of colours, got "
                                 f"{describe(v)}", it.span)
+            if not np.all((arr >= 0.0) & (arr <= 1.0)):
+                raise EvalError("sky colour components must be between 0 and 1", it.span)
             out["sky"] = tuple(tuple(float(c) for c in row) for row in np.atleast_2d(arr))
         g = p.item("ground")
         if g is not None:
@@ -305,6 +310,7 @@ class Evaluator:
             article = "an" if decl.kind[0] in "aeiou" else "a"
             raise EvalError(f"'{decl.name}' is {article} {decl.kind}, which cannot be placed", span)
         self.building.add(key)
+        before = set(self.materials)
         try:
             ctx = self.gen_context(inst)
             try:
@@ -320,6 +326,10 @@ class Evaluator:
                                     f"sizes", decl.name_span) from None
         finally:
             self.building.discard(key)
+        for name in set(self.materials) - before:   # the generator's own materials point at it
+            if self.materials[name].origin is None:
+                self.materials[name] = dataclasses.replace(self.materials[name],
+                                                           origin=decl.name_span)
         if self.options.check_only:     # nothing built in check mode is the real result
             built.stats.clear()
             built.extra["checked"] = True
@@ -368,7 +378,7 @@ class Evaluator:
         if isinstance(v, DeclRef) and v.decl.kind == "material":
             name = v.qualified
             if name not in self.materials:
-                self.materials[name] = build_material(v, name, self.options.seed)
+                self.materials[name] = build_material(v, name, self.options.seed, self.assets)
             return name
         if isinstance(v, DeclRef) and v.decl.kind == "escape":
             return self.texture_material(v, span)
@@ -525,7 +535,40 @@ def transform_of(key: str, v: Value, span: SourceSpan) -> np.ndarray:
     raise EvalError(f"unknown transform '{key}'", span)
 
 
-def build_material(ref: DeclRef, name: str, seed: int) -> ir.Material:
+# the image formats POV-Ray reads as image maps (see backends/pov.py)
+IMAGE_EXTENSIONS = ("png", "jpg", "jpeg", "tga", "gif", "tif", "tiff", "bmp", "ppm", "pgm", "exr",
+                    "hdr")
+
+
+def _image_asset(p: Props, ref: DeclRef, name: str, assets: dict[str, bytes]) -> str:
+    """The asset name of a material's ``image "file"``: the file read beside the .proc that
+    declares the material, stored in the scene's assets under a name distinct per content."""
+    got = p.first("image")
+    assert got is not None
+    v, it = got
+    span = it.args[0].value.span if it.args else it.span
+    if not isinstance(v, str) or not v:
+        raise EvalError('\'image\' takes a file name: image "map.png"', span)
+    ext = v.rsplit(".", 1)[-1].lower() if "." in v else ""
+    if ext not in IMAGE_EXTENSIONS:
+        raise EvalError(f"'image' needs a {', '.join(IMAGE_EXTENSIONS)} file, got \"{v}\"", span)
+    here = ref.scope.path
+    base = os.getcwd() if here.startswith("<") else os.path.dirname(os.path.abspath(here))
+    path = v if os.path.isabs(v) else os.path.join(base, v)
+    try:
+        with open(path, "rb") as f:
+            data = f.read()
+    except OSError as err:
+        raise EvalError(f"cannot read the image \"{v}\": {err.strerror or err}", span) from None
+    stem = re.sub(r"[^A-Za-z0-9_]+", "_", name).strip("_") or "material"
+    asset = f"{stem}_{hashlib.sha256(data).hexdigest()[:8]}.{ext}"
+    assets[asset] = data
+    return asset
+
+
+def build_material(ref: DeclRef, name: str, seed: int, assets: dict[str, bytes]) -> ir.Material:
+    """The material a ``material`` declaration describes; an image map's file goes into
+    ``assets``."""
     rng = derive_rng(seed, "material", name)
     p = Props(ref.decl.body, ref.scope, rng, ref.decl.span)
     unit = dict(lo=0.0, hi=1.0)
@@ -546,6 +589,10 @@ def build_material(ref: DeclRef, name: str, seed: int) -> ir.Material:
     if any(not 0.0 <= c <= 1.0 for c in color):
         it = p.item("color")
         raise EvalError("colour components must be between 0 and 1", it.span if it else None)
+    if p.has("image"):
+        kwargs["image"] = _image_asset(p, ref, name, assets)
+        if p.has("scale"):
+            kwargs["image_scale"] = kwargs["normal_scale"]
     return ir.Material(name, color=color, origin=ref.decl.span, **kwargs)
 
 
@@ -554,7 +601,9 @@ def evaluate(program: Program, options: Options,
     """Build the scene of a loaded program (``scopes``: its modules' scopes, when the checker
     has built them already)."""
     try:
-        return Evaluator(program, options, scopes).run()
+        # every result is checked before it is written: numpy's own warnings would only leak
+        with np.errstate(all="ignore"):
+            return Evaluator(program, options, scopes).run()
     except RecursionError:
         raise LimitExceeded("the scene is nested too deeply to evaluate") from None
 

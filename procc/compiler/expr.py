@@ -328,6 +328,25 @@ def _hex_color(text: str, span: SourceSpan) -> np.ndarray:
 # ---- the compiler ------------------------------------------------------------------------------
 
 
+# Vectors nest at most this deep: a number, a vector, a list of vectors (a palette, a polygon's
+# points), a list of those (IFS maps as matrices).  numpy itself stops at 32 dimensions.
+MAX_VECTOR_NESTING = 4
+
+
+def _check_nesting(e: ast.Vector) -> None:
+    """Refuse a vector literal nested deeper than MAX_VECTOR_NESTING, at the innermost
+    literal past the limit (iteratively: a deep literal must not exhaust the stack)."""
+    level: list[ast.Expr] = [e]
+    for _ in range(MAX_VECTOR_NESTING):
+        level = [x for v in level for x in v.items  # type: ignore[attr-defined]
+                 if isinstance(x, ast.Vector)]
+        if not level:
+            return
+    raise EvalError(f"vectors nested more than {MAX_VECTOR_NESTING} deep", level[0].span,
+                    hint="a vector holds numbers, or vectors of numbers (a palette, points, "
+                         "matrices)")
+
+
 def _value_error_message(err: ValueError) -> str:
     text = str(err)
     if "broadcast" in text or "shape" in text:
@@ -357,6 +376,10 @@ class ExprCompiler:
                 return fn(ctx)
             except ValueError as err:     # numpy shape mismatches, kernel parameter checks
                 raise EvalError(_value_error_message(err), span) from None
+            except (OverflowError, FloatingPointError, ZeroDivisionError):
+                # Python float arithmetic in a kernel (``gain ** octave``) overflowing
+                raise EvalError("the expression gives a number too large to compute", span,
+                                hint="check for an overflow (a huge value or exponent)") from None
         return run
 
     def c_Num(self, e: ast.Num) -> Compiled:
@@ -404,6 +427,7 @@ class ExprCompiler:
         return lambda ctx: v
 
     def c_Vector(self, e: ast.Vector) -> Compiled:
+        _check_nesting(e)
         parts = [self.compile(x) for x in e.items]
         span = e.span
 
@@ -413,6 +437,10 @@ class ExprCompiler:
                 return np.array(vals, dtype=float)
             try:
                 arrs = [np.asarray(_num(v, span, "a number or vector")) for v in vals]
+                if max(a.ndim for a in arrs) >= MAX_VECTOR_NESTING + (ctx.n > 1):
+                    raise EvalError(f"vectors nested more than {MAX_VECTOR_NESTING} deep", span)
+                if ctx.n == 1 and len({a.shape for a in arrs}) == 1:
+                    return np.stack(arrs, axis=0)           # a list of vectors (or of lists)
                 if all(a.ndim == 1 for a in arrs) and len({a.shape for a in arrs}) == 1:
                     if all(a.shape[0] == ctx.n for a in arrs) and ctx.n > 1:
                         return np.stack(arrs, axis=-1)      # per-instance components
@@ -450,7 +478,7 @@ class ExprCompiler:
         span = e.span
         if e.op == "not":
             return lambda ctx: _scalarize(np.logical_not(_num(a(ctx), span)))
-        return lambda ctx: _scalarize(-_num(a(ctx), span))
+        return lambda ctx: _scalarize(np.negative(_num(a(ctx), span)))
 
     def c_Cond(self, e: ast.Cond) -> Compiled:
         t, x, y = self.compile(e.test), self.compile(e.then), self.compile(e.other)
@@ -486,7 +514,9 @@ class ExprCompiler:
                 if isinstance(cv, np.ndarray) and cv.ndim >= 1 and cv.shape[0] != ctx.n:
                     u = ctx.rng.uniform(-1.0, 1.0, (ctx.n,) + cv.shape)
             cv, u = _align(cv, u)
-            return _scalarize(cv + wv * u)
+            with np.errstate(all="ignore"):
+                r = cv + wv * u
+            return _finite(_scalarize(r), span)
         return run
 
     def c_Call(self, e: ast.Call) -> Compiled:
@@ -498,7 +528,8 @@ class ExprCompiler:
         if entry is None:
             ext = EXTERNAL_FUNCS.get(name)
             if ext is not None:
-                return ext(self, e, args, kwargs)
+                hooked = ext(self, e, args, kwargs)
+                return lambda ctx: _finite(hooked(ctx), span)
             try:
                 target = self.resolver.lookup(e.name.parts, e.name.span)
             except KeyError:
@@ -521,7 +552,9 @@ class ExprCompiler:
             raise EvalError(f"'{name}' takes no named arguments", span)
 
         def run(ctx: Ctx) -> Value:
-            return impl(ctx, [a(ctx) for a in args], {}, span)
+            vals = [a(ctx) for a in args]
+            with np.errstate(all="ignore"):        # checked: a non-finite result is an error
+                return _finite(impl(ctx, vals, {}, span), span)
         return run
 
 

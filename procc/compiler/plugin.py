@@ -77,7 +77,7 @@ class GenContext:
         """A file name for one of this object's assets (``tree_texture.png``, ``fog.df3``): the
         object's name made safe for a file, plus ``suffix``, numbered when already taken.
         Encoding a medium's density is the POV backend's work: the IR keeps the array."""
-        stem = re.sub(r"[^A-Za-z0-9_]+", "_", self.name).strip("_") or "object"
+        stem = self.inst.file_stem()
         taken = self.ev.asset_names
         name, n = stem + suffix, 2
         while name in taken:

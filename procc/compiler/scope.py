@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import dataclasses
+import hashlib
+import re
 from dataclasses import dataclass
 from typing import Any
 
@@ -106,6 +109,17 @@ class DeclInstance:
                 v = f"{v:.9g}"
             parts.append(f"{k}={v}")
         return f"{self.ref.qualified}({', '.join(parts)})"
+
+    def file_stem(self) -> str:
+        """The instance's name made safe for a file name, and distinct per instance: the
+        key sanitised (``m(cr=-0.3)`` -> ``m_cr_0_3``) plus, when that loses characters, a
+        short hash of the whole key (``m_cr_0_3_1a2b3c4d``), so that ``m(cr: 0.3)`` and
+        ``m(cr: -0.3)`` never write the same texture file."""
+        key = self.key()
+        stem = re.sub(r"[^A-Za-z0-9_]+", "_", key).strip("_") or "object"
+        if stem == key:
+            return stem
+        return f"{stem}_{hashlib.sha256(key.encode('utf-8')).hexdigest()[:8]}"
 
 
 class ChainResolver(Resolver):
@@ -235,6 +249,51 @@ class ModuleScope(Resolver):
                             hint=did_you_mean(name[0], self.visible_names())) from None
 
     def param_value(self, name: str) -> Value:
+        if name in self._values:
+            return self._values[name]
+        if name not in self._busy:
+            self._settle_dependencies(name)
+        return self._compute(name)
+
+    def _settle_dependencies(self, name: str) -> None:
+        """Evaluate the params ``name`` depends on first, deepest first, with an explicit
+        stack: a chain of 250 lets, each defined by the next, must not nest 250 evaluations
+        (Python's recursion limit).  A dependency that fails, or is part of a cycle, is left
+        to the ordinary lookup, which reports it where it is really used."""
+        path, stack = {name}, [(name, iter(self._param_refs(name)))]
+        while stack:
+            top, deps = stack[-1]
+            dep = next(deps, None)
+            if dep is None:
+                stack.pop()
+                path.discard(top)
+                if top != name:
+                    try:
+                        self._compute(top)
+                    except EvalError:
+                        pass
+            elif dep not in path and dep not in self._values and dep not in self._busy:
+                path.add(dep)
+                stack.append((dep, iter(self._param_refs(dep))))
+
+    def _param_refs(self, name: str) -> list[str]:
+        """The params of this module that param ``name``'s expression names."""
+        if name in self.overrides:
+            return []
+        out: list[str] = []
+        todo: list[Any] = [self.params[name].value]
+        while todo:
+            node = todo.pop()
+            if isinstance(node, ast.Name):
+                if node.parts[0] in self.params and node.parts[0] not in out:
+                    out.append(node.parts[0])
+            elif isinstance(node, (tuple, list)):
+                todo.extend(node)
+            elif dataclasses.is_dataclass(node) and not isinstance(node, type):
+                todo.extend(getattr(node, f.name) for f in dataclasses.fields(node))
+        return out
+
+    def _compute(self, name: str) -> Value:
         if name in self._values:
             return self._values[name]
         p = self.params[name]

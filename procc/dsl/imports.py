@@ -26,8 +26,14 @@ def stdlib_names() -> list[str]:
 
 
 def read_stdlib(name: str) -> str | None:
+    """The text of stdlib module ``name``, or None when there is none by that name."""
+    if not name or "/" in name or os.sep in name or name.startswith(".") or len(name) > 200:
+        return None
     f = resources.files("procc.stdlib").joinpath(f"{name}.proc")
-    return f.read_text(encoding="utf-8") if f.is_file() else None
+    try:
+        return f.read_text(encoding="utf-8") if f.is_file() else None
+    except OSError:
+        return None
 
 
 @dataclass
@@ -55,6 +61,8 @@ def _candidates(spec: str, importer: str, search: list[str]) -> list[str]:
 
 def resolve(spec: str, importer: str, search: list[str], span: ast.SourceSpan) -> str:
     me = os.path.realpath(importer) if not importer.startswith("<") else None
+    if "\0" in spec:
+        raise ProcImportError("an import name cannot contain a NUL character", span)
     for cand in _candidates(spec, importer, search):
         # a file never imports itself: examples/materials.proc can import "materials"
         if os.path.isfile(cand) and os.path.realpath(cand) != me:
@@ -81,8 +89,21 @@ def read_source(path: str) -> str:
     except UnicodeDecodeError as err:
         from procc.errors import ProcSyntaxError, SourceSpan
         line = data.count(b"\n", 0, err.start) + 1
-        raise ProcSyntaxError("this is not a UTF-8 text file", SourceSpan(path, line, 1, line, 2)
-                              ) from None
+        start = data.rfind(b"\n", 0, err.start) + 1
+        column = len(data[start:err.start].decode("utf-8", "replace")) + 1
+        raise ProcSyntaxError(f"this is not a UTF-8 text file (byte 0x{data[err.start]:02x})",
+                              SourceSpan.point(path, line, column),
+                              hint="save the file as UTF-8") from None
+
+
+def _read_import(path: str, stmt: ast.Import) -> str:
+    """The text of an imported file; a file that cannot be read is an error at the import."""
+    try:
+        return read_source(path)
+    except OSError as err:
+        reason = err.strerror or type(err).__name__
+        raise ProcImportError(f"cannot read the module \"{stmt.path}\": {reason}",
+                              stmt.span) from None
 
 
 def load_program(path: str, text: str, search: list[str] | None = None,
@@ -130,7 +151,7 @@ def _load(prog: Program, path: str, text: str, search: list[str], chain: list[st
                                   f"{' -> '.join(_shown(p) for p in [*here, target])}",
                                   stmt.span, hint="raise the limit with --max-imports N")
         if target not in prog.modules:
-            _load(prog, target, read_source(target), search, here, max_depth, limits)
+            _load(prog, target, _read_import(target, stmt), search, here, max_depth, limits)
 
 
 def _imports(stmts: tuple[ast.Stmt, ...]) -> list[ast.Import]:

@@ -2,7 +2,7 @@
 
 procc's route: the sponge is IR — a box minus a recursive declaration of holes (each level is
 three bars plus 27 copies of the level below at a third of the size, declared once and
-instanced), evaluated by procc.backends.manifold and written by procc.backends.mesh as binary
+instanced), evaluated by procc.meshing and written by procc.backends.mesh as binary
 STL.  The baseline is OpenSCAD 2021.01 rendering the equivalent recursive subtractive .scad
 (written by this script) to STL with CGAL, in the same run.  Both results are checked against
 the published volume (20/27)^n.  The target is a speed-up of at least 20x at level 3.

@@ -1,6 +1,6 @@
 """Emit stage, mesh backend: turns an IR Scene into STL, OBJ, PLY, 3MF and glTF/GLB bytes.
 
-Geometry comes from procc.backends.manifold: every closed object is unioned by manifold3d;
+Geometry comes from procc.meshing: every closed object is unioned by manifold3d;
 open surface meshes (``ir.Mesh(solid=False)``) outside CSG are appended as they are.  The solid
 part is validated (every edge shared by exactly two faces of opposite orientation), made safe
 for the files' precision (``manifold.export_solid``: no vertices merged and no triangle
@@ -39,7 +39,7 @@ from typing import Any
 import numpy as np
 from manifold3d import Manifold
 
-from procc.backends import manifold as mf
+from procc import meshing
 from procc.compiler import ir
 from procc.errors import BackendError
 
@@ -76,12 +76,12 @@ def _geometry(scene: ir.Scene, segments: int) -> _Geometry:
 def _build_geometry(scene: ir.Scene, segments: int) -> _Geometry:
     """The written mesh: the solid part checked, made safe for the files' precision and welded
     (one vertex per position), then the open surfaces."""
-    geo = mf.scene_geometry(scene, segments=segments)
-    solid = mf.export_solid(geo.solid)
-    sv, sf = mf.mesh_arrays(solid)
+    geo = meshing.scene_geometry(scene, segments=segments)
+    solid = meshing.export_solid(geo.solid)
+    sv, sf = meshing.mesh_arrays(solid)
     if len(sf):
         validate_mesh(sv, sf, solid=True)
-    sv, sf = mf.weld(sv, sf)
+    sv, sf = meshing.weld(sv, sf)
     ov, of = geo.open_vertices, _without_flat(geo.open_vertices, geo.open_faces)
     verts = np.concatenate([sv, ov]) if len(ov) else sv
     faces = np.concatenate([sf, of + len(sv)]) if len(of) else sf
@@ -97,7 +97,7 @@ def _without_flat(v: np.ndarray, f: np.ndarray) -> np.ndarray:
     degenerate, and an open surface loses no coverage by dropping them."""
     f = np.asarray(f, dtype=np.int64).reshape(-1, 3)
     keep = np.ones(len(f), dtype=bool)
-    for r in (v, v.astype(np.float32).astype(float), mf.round_significant(v, 10)):
+    for r in (v, v.astype(np.float32).astype(float), meshing.round_significant(v, 10)):
         t = r[f]
         keep &= np.any(np.cross(t[:, 1] - t[:, 0], t[:, 2] - t[:, 0]) != 0, axis=1)
     return f[keep]
@@ -179,7 +179,7 @@ def mesh_stats(scene: ir.Scene, *, segments: int = 48) -> dict[str, Any]:
     if len(of):
         open_area = float(np.linalg.norm(np.cross(ov[of[:, 1]] - ov[of[:, 0]],
                                                   ov[of[:, 2]] - ov[of[:, 0]]), axis=1).sum() / 2)
-    defects = mf.rounding_defects(g.vertices, g.faces)
+    defects = meshing.rounding_defects(g.vertices, g.faces)
     area = float(g.solid.surface_area()) + open_area
     return {"triangles": int(len(g.faces)), "watertight": not any(defects.values()),
             "volume": float(g.solid.volume()), "area": area, "surface_area": area,

@@ -8,7 +8,7 @@ Modes
     declared shapes as ``module P_name() { … }`` called once per use (unrolled, never
     recursive), materials as ``color([r, g, b, a])``.
 ``"mesh"``
-    The whole scene is evaluated by manifold3d (procc.backends.manifold) and written as one
+    The whole scene is evaluated by manifold3d (procc.meshing) and written as one
     ``polyhedron()``; OpenSCAD's CGAL then has no boolean left to do (a union of 1000 cubes:
     18.6 s as CSG, 0.27 s as one polyhedron).  Open surface meshes follow as a second
     polyhedron, which previews but cannot be rendered by CGAL.
@@ -45,7 +45,7 @@ from typing import Callable
 
 import numpy as np
 
-from procc.backends import manifold as mf
+from procc import meshing
 from procc.backends._fmt import array_rows, check_finite, int_rows, num, unique_idents, vec
 from procc.compiler import ir
 from procc.errors import BackendError
@@ -62,7 +62,7 @@ class _Ctx:
     scene: ir.Scene
     segments: int
     used: set[str] = field(default_factory=set)
-    builder: mf.ManifoldBuilder | None = None
+    builder: meshing.ManifoldBuilder | None = None
     modules: dict[str, str] = field(default_factory=dict)
     owners: list[str] = field(default_factory=list)     # names of the objects being written
 
@@ -71,10 +71,10 @@ class _Ctx:
         # (an imported `nsx.tree` and a local `nsx_tree`)
         self.modules = unique_idents(self.scene.declarations, "P_", set())
 
-    def geometry(self) -> mf.ManifoldBuilder:
+    def geometry(self) -> meshing.ManifoldBuilder:
         """A manifold builder, for the bounding boxes that half-space boxes need."""
         if self.builder is None:
-            self.builder = mf.ManifoldBuilder(self.scene, segments=self.segments)
+            self.builder = meshing.ManifoldBuilder(self.scene, segments=self.segments)
         return self.builder
 
 
@@ -287,7 +287,7 @@ def emit_cone_batch(s: ir.ConeBatch, ctx: _Ctx) -> list[str]:
     cols = np.array(_batch_colors(ctx, n, mi, s.materials), dtype=object)
     length = np.linalg.norm(b - a, axis=1)
     keep = (length > 0) & ((r0 > 0) | (r1 > 0))
-    frames = mf.segment_frames(b[keep] - a[keep]) if np.any(keep) else np.zeros((0, 3, 3))
+    frames = meshing.segment_frames(b[keep] - a[keep]) if np.any(keep) else np.zeros((0, 3, 3))
     mats = np.concatenate([frames, a[keep][:, :, None]], axis=2).reshape(-1, 12)
     head = "multmatrix(m=[[#, #, #, #], [#, #, #, #], [#, #, #, #], [0, 0, 0, 1]]) "
     xf = _fill(head, mats)
@@ -295,7 +295,7 @@ def emit_cone_batch(s: ir.ConeBatch, ctx: _Ctx) -> list[str]:
         [length[keep], r0[keep], r1[keep]]))
     lines = [p + c + q for p, c, q in zip(xf, cols[keep].tolist(), body)]
     if s.joints:
-        joint = mf.joint_mask(a, b, r0, r1, keep)
+        joint = meshing.joint_mask(a, b, r0, r1, keep)
         spheres = _fill("translate([#, #, #]) ", a[joint])
         radii = _fill("sphere(r=#);", r0[joint][:, None])
         lines += [p + c + q for p, c, q in zip(spheres, cols[joint].tolist(), radii)]
@@ -322,7 +322,7 @@ def emit_csg(s: ir.Csg, ctx: _Ctx) -> list[str]:
             lo, hi = boxes[0]
         for i, _, plane in planes:
             assert plane is not None
-            m = mf.halfspace_box(plane[0], plane[1], lo, np.maximum(lo, hi))
+            m = meshing.halfspace_box(plane[0], plane[1], lo, np.maximum(lo, hi))
             body[i] = [f"multmatrix(m={_matrix(m)}) cube(size=1, center=true);"]
     lines = [line for i in sorted(body) for line in body[i]]
     return _block(f"{s.op.value}()", lines)
@@ -507,8 +507,8 @@ def _emit_csg(scene: ir.Scene, segments: int) -> list[str]:
 
 
 def _emit_mesh(scene: ir.Scene, segments: int) -> list[str]:
-    geo = mf.scene_geometry(scene, segments=segments)
-    verts, faces = mf.mesh_arrays(geo.solid)
+    geo = meshing.scene_geometry(scene, segments=segments)
+    verts, faces = meshing.mesh_arrays(geo.solid)
     mats = {p.material for p in scene.objects}
     color = ""
     if len(mats) == 1:

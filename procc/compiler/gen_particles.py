@@ -287,31 +287,15 @@ def surface_mesh(ctx: GenContext, v: Value, span: SourceSpan, what: str = "surfa
                     f"{describe(v)}", span)
 
 
-def _manifold_arrays(m: Any) -> tuple[np.ndarray, np.ndarray]:
-    """A manifold3d solid (z up, right-handed) as IR arrays (y up): swap y and z, re-wind."""
-    mesh = m.to_mesh()
-    v = np.asarray(mesh.vert_properties, dtype=float)[:, :3][:, [0, 2, 1]]
-    f = np.asarray(mesh.tri_verts, dtype=np.int64)[:, ::-1]
-    return v, f
-
-
 def _primitive_mesh(shape: ir.Shape) -> tuple[np.ndarray, np.ndarray] | None:
-    import manifold3d as M
-    seg = 48
-    if isinstance(shape, ir.Sphere):
-        return _manifold_arrays(M.Manifold.sphere(shape.radius, seg))
-    if isinstance(shape, ir.Box):
-        sx, sy, sz = shape.size
-        return _manifold_arrays(M.Manifold.cube([sx, sz, sy], True))
-    if isinstance(shape, ir.Cylinder):
-        return _manifold_arrays(M.Manifold.cylinder(shape.height, shape.radius, shape.radius, seg))
-    if isinstance(shape, ir.Cone):
-        return _manifold_arrays(M.Manifold.cylinder(shape.height, shape.r1, shape.r2, seg))
-    if isinstance(shape, ir.Torus):
-        ring = M.CrossSection.circle(shape.minor, 24).translate([shape.major, 0.0])
-        return _manifold_arrays(M.Manifold.revolve(ring, seg))
+    """Triangles of a primitive or a mesh in its own coordinates (procc.meshing, the same
+    tessellation the mesh backends write), or None for other shapes."""
     if isinstance(shape, ir.Mesh):
         return np.asarray(shape.vertices, float), np.asarray(shape.faces, np.int64)
+    if isinstance(shape, (ir.Sphere, ir.Box, ir.Cylinder, ir.Cone, ir.Torus)):
+        from procc import meshing            # manifold3d: only when a scene needs it
+        v, f = meshing.mesh_arrays(meshing.ManifoldBuilder(ir.Scene()).build(ir.Placed(shape)))
+        return v, f.astype(np.int64)
     return None
 
 

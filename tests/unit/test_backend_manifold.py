@@ -1,4 +1,4 @@
-"""Tests of the manifold3d evaluation of IR shapes (procc.backends.manifold).
+"""Tests of the manifold3d evaluation of IR shapes (procc.meshing).
 
 Expected values are closed forms: exact polygonal volumes where manifold3d's tessellation is
 known (n-gon prisms and frusta, revolved n-gons), the analytic solids within the tessellation
@@ -13,7 +13,7 @@ import math
 import numpy as np
 import pytest
 
-from procc.backends import manifold as mf
+from procc import meshing
 from procc.compiler import ir
 from procc.errors import BackendError, SourceSpan
 
@@ -22,9 +22,9 @@ N = 96                                   # segments used for the curved solids b
 
 
 def solid(shape: ir.Shape, m: np.ndarray | None = None, scene: ir.Scene | None = None,
-          segments: int = N) -> mf.Manifold:
+          segments: int = N) -> meshing.Manifold:
     placed = P(shape, ir.IDENTITY.copy() if m is None else m)
-    return mf.to_manifold(placed, scene or ir.Scene(), segments=segments)
+    return meshing.to_manifold(placed, scene or ir.Scene(), segments=segments)
 
 
 def ngon_area(r: float, n: int = N) -> float:
@@ -93,7 +93,7 @@ def test_cone_frustum_volume_is_exact_for_its_polygon() -> None:
 def test_pointed_cone_volume_and_tip(r1: float, r2: float) -> None:
     m = solid(ir.Cone(height=2.0, r1=r1, r2=r2))
     assert m.volume() == pytest.approx(2.0 / 3 * ngon_area(1.0), rel=1e-12)
-    verts, _ = mf.mesh_arrays(m)
+    verts, _ = meshing.mesh_arrays(m)
     tip_y = 2.0 if r2 == 0 else 0.0
     tip = verts[np.isclose(verts[:, 1], tip_y)]
     assert len(tip) == 1 and np.allclose(tip[0], (0.0, tip_y, 0.0))
@@ -216,7 +216,7 @@ def test_menger_level2_as_instances_and_refs() -> None:
     s = 1 / 9
     mats = np.stack([ir.translate((c + 0.5) * s - 0.5) @ ir.scale(s) for c in menger_cells(2)])
     scene = ir.Scene(declarations={"cell": P(ir.Box((1.0, 1.0, 1.0)))})
-    b = mf.ManifoldBuilder(scene)
+    b = meshing.ManifoldBuilder(scene)
     m = b.build(P(ir.InstanceBatch("cell", mats)))
     assert b.declarations_meshed == 1
     assert m.volume() == pytest.approx((20 / 27) ** 2, rel=1e-9)
@@ -228,7 +228,7 @@ def test_menger_level2_as_instances_and_refs() -> None:
         decls[f"m{k}"] = P(ir.Group(tuple(P(ir.Ref(f"m{k - 1}"),
                                             ir.translate((c - 1) / 3) @ ir.scale(1 / 3))
                                           for c in keep)))
-    b = mf.ManifoldBuilder(ir.Scene(declarations=decls))
+    b = meshing.ManifoldBuilder(ir.Scene(declarations=decls))
     m = b.build(P(ir.Ref("m2")))
     assert b.declarations_meshed == 3
     assert m.volume() == pytest.approx((20 / 27) ** 2, rel=1e-12)
@@ -239,10 +239,10 @@ def test_ref_used_1000_times_is_meshed_once() -> None:
     scene = ir.Scene(declarations={"ball": P(ir.Sphere(0.2))})
     uses = tuple(P(ir.Ref("ball"), ir.translate((i % 10, i // 10 % 10, i // 100)))
                  for i in range(1000))
-    b = mf.ManifoldBuilder(scene, segments=12)
+    b = meshing.ManifoldBuilder(scene, segments=12)
     m = b.build(P(ir.Group(uses)))
     assert b.declarations_meshed == 1
-    single = mf.to_manifold(P(ir.Sphere(0.2)), scene, segments=12)
+    single = meshing.to_manifold(P(ir.Sphere(0.2)), scene, segments=12)
     assert m.volume() == pytest.approx(1000 * single.volume(), rel=1e-12)
     assert m.num_tri() == 1000 * single.num_tri()      # disjoint copies: composed, not cut
 
@@ -278,7 +278,7 @@ def test_cone_batch_joints() -> None:
     assert with_j.volume() == pytest.approx(math.pi * 0.25 ** 2 * 2 + 2 / 3 * math.pi * 0.25 ** 3,
                                             rel=1e-2)
     assert len(with_j.decompose()) == 1
-    assert mf.joint_mask(starts, ends, r, r, np.array([True, True])).tolist() == [True, False]
+    assert meshing.joint_mask(starts, ends, r, r, np.array([True, True])).tolist() == [True, False]
 
 
 # ---------------------------------------------------------------------------------------------
@@ -301,7 +301,7 @@ def test_plane_cuts_in_intersection_and_difference() -> None:
 
 def test_halfspace_box_face_covers_the_bound() -> None:
     n = np.array([0.0, 0.6, 0.8])
-    m = mf.halfspace_box(n, 0.3, np.array([-1.0, -2, -3]), np.array([1.0, 2, 3]))
+    m = meshing.halfspace_box(n, 0.3, np.array([-1.0, -2, -3]), np.array([1.0, 2, 3]))
     corners = np.array(list(itertools.product((-0.5, 0.5), repeat=3))) @ m[:3, :3].T + m[:3, 3]
     assert (corners @ n).max() == pytest.approx(0.3)                 # its top face is the plane
     bound = np.array(list(itertools.product((-1.0, 1), (-2.0, 2), (-3.0, 3))))
@@ -327,7 +327,7 @@ def test_unmeshable_shapes_raise(shape: ir.Shape, message: str) -> None:
 def test_errors_carry_the_source_span() -> None:
     span = SourceSpan.point("scene.proc", 3, 7, 5)
     with pytest.raises(BackendError) as err:
-        mf.to_manifold(P(ir.Group((P(ir.Plane((0.0, 1, 0), 0.0), origin=span),))), ir.Scene())
+        meshing.to_manifold(P(ir.Group((P(ir.Plane((0.0, 1, 0), 0.0), origin=span),))), ir.Scene())
     assert err.value.span == span
 
 
@@ -335,12 +335,12 @@ def test_recursive_declaration_is_an_error() -> None:
     scene = ir.Scene(declarations={"a": P(ir.Group((P(ir.Ref("b")),))),
                                    "b": P(ir.Group((P(ir.Ref("a")),)))})
     with pytest.raises(BackendError, match="uses itself"):
-        mf.to_manifold(P(ir.Ref("a")), scene)
+        meshing.to_manifold(P(ir.Ref("a")), scene)
 
 
 def test_triangle_limit_names_the_predicted_size() -> None:
     batch = ir.SphereBatch(np.zeros((10_000, 3)), np.ones(10_000), np.zeros(10_000, np.int32))
-    b = mf.ManifoldBuilder(ir.Scene(), segments=48, max_triangles=100_000)
+    b = meshing.ManifoldBuilder(ir.Scene(), segments=48, max_triangles=100_000)
     with pytest.raises(BackendError, match="11,520,000 triangles"):
         b.build(P(batch))
 
@@ -349,8 +349,8 @@ def test_mesh_arrays_and_scene_manifold() -> None:
     scene = ir.Scene(objects=(P(ir.Box((1.0, 1.0, 1.0))),
                               P(ir.Sphere(0.5), ir.translate((3.0, 0.0, 0.0)))),
                      ground="grass")
-    m = mf.scene_manifold(scene, segments=24)
-    v, f = mf.mesh_arrays(m)
+    m = meshing.scene_manifold(scene, segments=24)
+    v, f = meshing.mesh_arrays(m)
     assert v.dtype == np.float64 and v.shape[1] == 3
     assert f.dtype == np.int32 and f.shape == (m.num_tri(), 3)
     signed = np.einsum("ij,ij->i", v[f[:, 0]], np.cross(v[f[:, 1]], v[f[:, 2]])).sum() / 6
@@ -367,54 +367,54 @@ SLIVER = ir.Csg(ir.CsgOp.DIFFERENCE, (P(ir.Box((2.0, 2.0, 2.0))),
 def test_weld_merges_equal_positions_and_keeps_the_order() -> None:
     v = np.array([[0.0, 0, 0], [1, 0, 0], [0, 1, 0], [1, 0, 0], [2, 0, 0], [1, 1, 0]])
     f = np.array([[0, 1, 2], [3, 4, 5]])
-    wv, wf = mf.weld(v, f)
+    wv, wf = meshing.weld(v, f)
     assert wv.tolist() == [[0, 0, 0], [1, 0, 0], [0, 1, 0], [2, 0, 0], [1, 1, 0]]
     assert wf.tolist() == [[0, 1, 2], [1, 3, 4]]
     assert np.array_equal(wv[wf], v[f])
-    same_v, same_f = mf.weld(v[:3], f[:1])
+    same_v, same_f = meshing.weld(v[:3], f[:1])
     assert np.array_equal(same_v, v[:3]) and same_f.tolist() == [[0, 1, 2]]
 
 
 def test_round_significant_matches_printf() -> None:
     a = np.array([2 / 3, -1e-7 / 3, 12345.678901234, 0.0, 1.0 + 2e-12])
     expected = np.array([float(f"{x:.10g}") for x in a])
-    assert np.array_equal(mf.round_significant(a, 10), expected)
+    assert np.array_equal(meshing.round_significant(a, 10), expected)
 
 
 def test_a_sliver_that_float32_flattens_is_cleaned_before_export() -> None:
     m = solid(SLIVER)
-    v, f = mf.mesh_arrays(m)
-    assert not any(mf.rounding_defects(v, f, exact=True).values())   # fine in float64
-    found = mf.rounding_defects(v, f)
+    v, f = meshing.mesh_arrays(m)
+    assert not any(meshing.rounding_defects(v, f, exact=True).values())   # fine in float64
+    found = meshing.rounding_defects(v, f)
     assert found["degenerate"] > 0 and found["merged"] > 0           # broken in float32
-    clean = mf.export_solid(m)
-    cv, cf = mf.mesh_arrays(clean)
-    assert not any(mf.rounding_defects(cv, cf).values())
+    clean = meshing.export_solid(m)
+    cv, cf = meshing.mesh_arrays(clean)
+    assert not any(meshing.rounding_defects(cv, cf).values())
     # only the 1e-9 slab went: the volume of the 2x2x2 box minus the 2 x 1.5 x 1.5 overlap
     assert clean.volume() == pytest.approx(8 - 2 * 1.5 * 1.5, abs=1e-8)
 
 
 def test_a_clean_solid_is_exported_as_it_is() -> None:
     m = solid(ir.Sphere(1.0), segments=24)
-    assert mf.export_solid(m) is m
+    assert meshing.export_solid(m) is m
 
 
 def test_edge_contact_is_a_defect_of_the_shape_not_of_rounding() -> None:
     pair = ir.Group((P(ir.Box((1.0, 1.0, 1.0))), P(ir.Box((1.0, 1.0, 1.0)),
                                                     ir.translate((1.0, 1.0, 0.0)))))
     m = solid(pair)
-    assert mf.export_solid(m) is m                  # nothing a clean-up could mend
-    v, f = mf.mesh_arrays(m)
-    exact = mf.rounding_defects(v, f, exact=True)
+    assert meshing.export_solid(m) is m                  # nothing a clean-up could mend
+    v, f = meshing.mesh_arrays(m)
+    exact = meshing.rounding_defects(v, f, exact=True)
     assert exact["nonmanifold_edges"] == 1 and exact["merged"] == 2
-    assert mf.rounding_defects(v, f) == exact
+    assert meshing.rounding_defects(v, f) == exact
 
 
 def test_menger_level2_instances_survive_rounding() -> None:
     s = 1 / 9
     mats = np.stack([ir.translate((c + 0.5) * s - 0.5) @ ir.scale(s) for c in menger_cells(2)])
     scene = ir.Scene(declarations={"cell": P(ir.Box((1.0, 1.0, 1.0)))})
-    m = mf.ManifoldBuilder(scene).build(P(ir.InstanceBatch("cell", mats)))
-    v, f = mf.mesh_arrays(m)
-    assert not any(mf.rounding_defects(v, f).values())
-    assert mf.export_solid(m) is m
+    m = meshing.ManifoldBuilder(scene).build(P(ir.InstanceBatch("cell", mats)))
+    v, f = meshing.mesh_arrays(m)
+    assert not any(meshing.rounding_defects(v, f).values())
+    assert meshing.export_solid(m) is m

@@ -15,7 +15,7 @@ import zipfile
 import numpy as np
 import pytest
 
-from procc.backends import manifold as mf
+from procc import meshing
 from procc.backends import mesh
 from procc.compiler import ir
 from procc.errors import BackendError
@@ -112,7 +112,7 @@ BALLS = scene_of(P(ir.Sphere(1.0)), P(ir.Cylinder(1.0, 0.5), ir.translate((3.0, 
 
 def test_stl_round_trip_volume_exact_for_dyadic_geometry() -> None:
     tri = read_stl(mesh.export_mesh(DYADIC, "stl"))
-    m = mf.scene_manifold(DYADIC)
+    m = meshing.scene_manifold(DYADIC)
     assert m.volume() == pytest.approx(2 * 1 * 0.5 - 0.5 * 1 * 0.25 + 0.125, rel=1e-15)
     v, f = tri.reshape(-1, 3), np.arange(3 * len(tri)).reshape(-1, 3)
     assert signed_volume(v, f) == pytest.approx(m.volume(), rel=1e-9)
@@ -123,7 +123,7 @@ def test_stl_round_trip_volume_of_curved_geometry() -> None:
     # float32 coordinates: the volume agrees to float32 rounding, not better
     tri = read_stl(mesh.export_mesh(BALLS, "stl"))
     v, f = tri.reshape(-1, 3), np.arange(3 * len(tri)).reshape(-1, 3)
-    assert signed_volume(v, f) == pytest.approx(mf.scene_manifold(BALLS).volume(), rel=1e-6)
+    assert signed_volume(v, f) == pytest.approx(meshing.scene_manifold(BALLS).volume(), rel=1e-6)
 
 
 def test_stl_is_z_up_with_the_cone_tip_on_top() -> None:
@@ -143,7 +143,7 @@ def test_stl_is_z_up_with_the_cone_tip_on_top() -> None:
 def test_obj_and_ply_round_trip(fmt: str) -> None:
     data = mesh.export_mesh(BALLS, fmt)
     v, f = read_obj(data) if fmt == "obj" else read_ply(data)
-    m = mf.scene_manifold(BALLS)
+    m = meshing.scene_manifold(BALLS)
     assert len(f) == m.num_tri() and len(v) == m.num_vert()
     assert signed_volume(v, f) == pytest.approx(m.volume(), rel=1e-8)
     assert v[:, 2].max() == pytest.approx(1.0)                 # z up: the cylinder's top
@@ -155,7 +155,7 @@ def test_3mf_round_trip() -> None:
     objects, root = read_3mf(mesh.export_mesh(DYADIC, "3mf"))
     assert root.get("unit") == "millimeter"
     (v, f), = objects
-    m = mf.scene_manifold(DYADIC)
+    m = meshing.scene_manifold(DYADIC)
     assert len(f) == m.num_tri()
     assert signed_volume(v, f) == pytest.approx(m.volume(), rel=1e-9)
 
@@ -164,7 +164,7 @@ def test_glb_round_trip_is_y_up_right_handed() -> None:
     doc, blob = read_glb(mesh.export_mesh(CONE, "glb"))
     assert doc["asset"]["version"] == "2.0"
     pos, nrm, tri = gltf_arrays(doc, blob)
-    m = mf.scene_manifold(CONE)
+    m = meshing.scene_manifold(CONE)
     assert len(tri) == m.num_tri()
     assert signed_volume(pos, tri) == pytest.approx(m.volume(), rel=1e-6)
     assert pos[:, 1].max() == pytest.approx(2.0)               # y up
@@ -201,7 +201,7 @@ def test_no_inverted_faces_in_any_format() -> None:
     doc, blob = read_glb(mesh.export_mesh(scene, "glb"))
     pos, _, tri = gltf_arrays(doc, blob)
     vols.append(signed_volume(pos, tri))
-    expected = mf.scene_manifold(scene).volume()
+    expected = meshing.scene_manifold(scene).volume()
     assert all(v == pytest.approx(expected, rel=1e-6) for v in vols)
 
 
@@ -255,7 +255,7 @@ def test_exported_solids_validate() -> None:
 
 def test_mesh_stats_in_procc_coordinates() -> None:
     stats = mesh.mesh_stats(CONE, segments=32)
-    m = mf.scene_manifold(CONE, segments=32)
+    m = meshing.scene_manifold(CONE, segments=32)
     assert stats["triangles"] == m.num_tri()
     assert stats["volume"] == pytest.approx(2 / 3 * 16 * math.sin(2 * math.pi / 32), rel=1e-12)
     assert stats["surface_area"] == pytest.approx(m.surface_area())
@@ -323,7 +323,7 @@ def test_stats_report_watertight_and_area() -> None:
     stats = mesh.mesh_stats(DYADIC)
     assert stats["watertight"] is True
     assert stats["area"] == stats["surface_area"] == pytest.approx(
-        mf.scene_manifold(DYADIC).surface_area(), rel=1e-15)
+        meshing.scene_manifold(DYADIC).surface_area(), rel=1e-15)
     leaf = ir.Mesh(np.array([[0.0, 0, 0], [1, 0, 0], [0, 1, 0]]), np.array([[0, 1, 2]], np.int32),
                    solid=False)
     assert mesh.mesh_stats(scene_of(P(ir.Box((1.0, 1.0, 1.0))), P(leaf)))["watertight"] is False
@@ -332,13 +332,13 @@ def test_stats_report_watertight_and_area() -> None:
 def test_one_scene_written_to_several_formats_is_meshed_once(
         monkeypatch: pytest.MonkeyPatch) -> None:
     calls = []
-    real = mf.scene_geometry
+    real = meshing.scene_geometry
 
-    def counting(scene: ir.Scene, **kw: object) -> mf.SceneGeometry:
+    def counting(scene: ir.Scene, **kw: object) -> meshing.SceneGeometry:
         calls.append(scene)
         return real(scene, **kw)  # type: ignore[arg-type]
 
-    monkeypatch.setattr(mf, "scene_geometry", counting)
+    monkeypatch.setattr(meshing, "scene_geometry", counting)
     scene = scene_of(P(ir.Box((1.0, 2.0, 3.0))))
     outputs = [mesh.export_mesh(scene, fmt) for fmt in ("stl", "obj", "ply")]
     assert len(calls) == 1

@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from procc.backends import manifold as mf
+from procc import meshing
 from procc.backends import scad
 from procc.compiler import ir
 from procc.errors import BackendError
@@ -170,7 +170,7 @@ def test_mesh_mode_polyhedron_is_outward_in_openscad_convention() -> None:
                               P(ir.Box((1.0, 1.0, 1.0)), ir.translate((3.0, 0.5, 0.0)))))
     text = scad.emit_scad(scene, mode="mesh", segments=16)
     (points, faces), = polyhedra(text)
-    m = mf.scene_manifold(scene, segments=16)
+    m = meshing.scene_manifold(scene, segments=16)
     # OpenSCAD wants clockwise faces seen from outside: reversed, they enclose +volume
     tri = points[faces[:, ::-1]]
     assert signed_volume(tri) == pytest.approx(m.volume(), rel=1e-8)

@@ -50,6 +50,7 @@ RULES = [
     ("procc.compiler", "procc.renderers", ()),
     ("procc.errors", "procc", ("procc.errors",)),
     ("procc.settings", "procc", ("procc.settings", "procc.limits")),
+    ("procc.meshing", "procc", ("procc.compiler", "procc.compiler.ir", "procc.errors")),
 ]
 
 

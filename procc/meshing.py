@@ -1,4 +1,6 @@
-"""Emit stage, solid geometry: evaluates IR shapes and CSG into manifold3d Manifolds.
+"""Solid geometry below the compiler and the backends: evaluates IR shapes and CSG into
+manifold3d Manifolds and triangle arrays (the mesh and OpenSCAD backends write them; the
+compiler meshes shapes for emitters on surfaces and cloth rest shapes).  Imports only the IR.
 
 Pipeline
 --------

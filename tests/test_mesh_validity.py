@@ -6,6 +6,7 @@ volume and area that `procc stats --json` reports."""
 from __future__ import annotations
 
 import json
+import os
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
@@ -37,14 +38,15 @@ class Case:
     volume: float | None = None     # exact volume, where known
     area: float | None = None       # exact area, where known
     summed: bool = True             # the stats entries are disjoint solids placed as declared
+    timeout: float = 120.0
 
 
 # Every example whose mesh export is a closed solid.  Left out, with the reason:
 #   flowering, drape, flag, tablecloth, jelly, balloons: open surfaces (petals, cloth) beside
 #     or instead of solids, so the file is not meant to be one solid;
 #   bush_family, tree, meadow, fountain, two_body: closed, but each export takes 20 s to 2 min
-#     (hundreds of thousands of tubes unioned);
-#   abop_panel, hose, self_thinning, sparkler: still meshing after 2 min;
+#     (hundreds of thousands of tubes unioned), and abop_panel, hose, self_thinning, sparkler
+#     take longer: the slow tier (SLOW below) checks them;
 #   campfire, landscape, mandelbrot, lightning: POV-Ray-only media, clouds, textures or planes;
 #   fern, forest, grass_trails, runoff: over the 20 000 000 triangle limit;
 #   sponge: its Menger sponge is the case above, and its export and stats take 15 s (its
@@ -54,12 +56,19 @@ EXAMPLES = ("csg", "primitives", "swatch", "lattice", "planet", "pattern", "rock
 # the solids are disjoint and placed as declared: pattern's boxes overlap its cylinders and
 # rock_garden places its declared rocks scaled.
 NOT_SUMMED = {"pattern", "rock_garden"}
+# The slow tier (PROCC_SLOW=1 scripts/test tests/test_mesh_validity.py): the closed examples
+# whose export takes minutes.  Their solids are instanced and scaled: not summed.
+SLOW = ("bush_family", "tree", "meadow", "fountain", "two_body", "abop_panel", "hose",
+        "self_thinning", "sparkler")
 
 
 def _cases() -> dict[str, Case]:
     cases = {"ifs_sponge": Case(Path("sponge.proc"), SPONGE_VOLUME, SPONGE_AREA)}
     for name in EXAMPLES:
         cases[name] = Case(ROOT / "examples" / f"{name}.proc", summed=name not in NOT_SUMMED)
+    if os.environ.get("PROCC_SLOW"):
+        for name in SLOW:
+            cases[name] = Case(ROOT / "examples" / f"{name}.proc", summed=False, timeout=1800)
     return cases
 
 
@@ -75,8 +84,8 @@ def _run(case: Case, tmp: Path) -> tuple[dict[str, Path], dict[str, Any]]:
     outs = {fmt: tmp / f"out.{fmt}" for fmt in ("stl", "obj", "ply")}
     args = [str(src)] + [a for p in outs.values() for a in ("-o", str(p))]
     with ThreadPoolExecutor(2) as pool:
-        export = pool.submit(run_procc, *args, timeout=120)
-        stats = pool.submit(run_procc, "stats", "--json", str(src), timeout=120)
+        export = pool.submit(run_procc, *args, timeout=case.timeout)
+        stats = pool.submit(run_procc, "stats", "--json", str(src), timeout=case.timeout)
         done, report = export.result(), stats.result()
     assert done.returncode == 0, done.stderr
     assert report.returncode == 0, report.stderr

@@ -682,18 +682,10 @@ class ManifoldBuilder:
         return _Lowered(items)
 
     def _lower_cone_batch(self, s: ir.ConeBatch, m: np.ndarray) -> _Lowered:
-        a = np.asarray(s.starts, dtype=float).reshape(-1, 3)
-        b = np.asarray(s.ends, dtype=float).reshape(-1, 3)
-        r0 = np.asarray(s.r_start, dtype=float).reshape(-1)
-        r1 = np.asarray(s.r_end, dtype=float).reshape(-1)
-        n = len(a)
-        if not (len(b) == len(r0) == len(r1) == n):
-            raise BackendError(f"a cone batch has {n} starts, {len(b)} ends, {len(r0)} start "
-                               f"radii and {len(r1)} end radii")
-        if not all(np.all(np.isfinite(x)) for x in (a, b, r0, r1)):
-            raise BackendError("a cone batch contains non-finite numbers")
-        if np.any(r0 < 0) or np.any(r1 < 0):
-            raise BackendError("cone batch radii must be >= 0")
+        try:
+            a, b, r0, r1, _ = s.checked()
+        except ValueError as exc:
+            raise BackendError(str(exc)) from None
         length = np.linalg.norm(b - a, axis=1)
         keep = (length > 0) & ((r0 > 0) | (r1 > 0))
         parts: list[_Node] = []

@@ -14,12 +14,11 @@ from __future__ import annotations
 import contextlib
 import dataclasses
 import os
-import tempfile
 from pathlib import Path
-from typing import Any
+from typing import Any, Iterator
 
-from procc import formats
-from procc.files import atomic_path, write_bytes  # noqa: F401  (atomic_path: public)
+from procc import formats, sandbox
+from procc.files import Staging, atomic_path, put, write_bytes  # noqa: F401  (public)
 from procc.compiler import ir
 from procc.compiler.check import check_module
 from procc.compiler.evaluate import Evaluator, evaluate
@@ -47,8 +46,9 @@ def load(path: str, *, text: str | None = None, search: list[str] | None = None,
             raise ProcError(f"{path} is a folder, not a .proc file") from None
         except OSError as err:
             raise ProcError(f"cannot read {path}: {err.strerror or err}") from None
+    root = sandbox.root_of(path) if opts.sandbox else None
     return load_program(path, text, opts.search if search is None else search,
-                        max_depth=opts.max_imports, **parse_limits(opts))
+                        max_depth=opts.max_imports, sandbox_root=root, **parse_limits(opts))
 
 
 TEXT_PATH = "<string>"     # the name a scene given as text goes by in messages
@@ -83,7 +83,7 @@ def _options(options: Options | None, kw: dict[str, Any]) -> Options:
         if not hasattr(opts, k):
             raise TypeError(f"unknown option {k!r}")
         setattr(opts, k, v)
-    return opts
+    return sandbox.effective(opts)
 
 
 Scopes = dict[str, ModuleScope]
@@ -234,72 +234,87 @@ def pov_assets(scene: ir.Scene) -> dict[str, bytes]:
     return pov(scene)
 
 
-def write_assets(scene: ir.Scene, folder: str) -> list[str]:
-    """Write the files a .pov of ``scene`` refers to into ``folder``; their paths."""
+@contextlib.contextmanager
+def _staged(staging: Staging | None) -> Iterator[Staging]:
+    """The caller's staging (committed by the caller), or a new one committed at the end."""
+    if staging is not None:
+        yield staging
+        return
+    with Staging() as st:
+        yield st
+        st.commit()
+
+
+def write_assets(scene: ir.Scene, folder: str, *, staging: Staging | None = None) -> list[str]:
+    """Write the files a .pov of ``scene`` refers to into ``folder`` (all or none); their
+    paths.  With ``staging`` they are staged there and installed by its commit."""
     out = []
-    for name, data in pov_assets(scene).items():
-        p = os.path.join(folder, name)
-        write_bytes(p, data)
-        out.append(p)
+    with _staged(staging) as st:
+        for name, data in pov_assets(scene).items():
+            p = os.path.join(folder, name)
+            put(st.path(p), data)
+            out.append(p)
     return out
 
 
-def write(scene: ir.Scene, out: str, **kw: Any) -> list[str]:
-    """Write ``scene`` to ``out`` (format from the extension) plus its assets; atomic."""
+def write(scene: ir.Scene, out: str, *, staging: Staging | None = None, **kw: Any) -> list[str]:
+    """Write ``scene`` to ``out`` (format from the extension) plus its assets, all or none.
+
+    With ``staging`` (a :class:`procc.files.Staging`) the files are staged there and installed
+    by its ``commit()``, together with the other outputs of the run."""
     fmt = formats.extension(out)
     if fmt == "png":
-        render(scene, out, **kw)
+        render(scene, out, staging=staging, **kw)
         return [out]
     data = emit(scene, fmt, **kw)
-    written = write_assets(scene, os.path.dirname(os.path.abspath(out))) \
-        if formats.FORMATS[fmt].assets is not None else []
-    write_bytes(out, data)
+    with _staged(staging) as st:
+        # The assets first: a commit installs them before the file that names them.
+        written = write_assets(scene, os.path.dirname(os.path.abspath(out)), staging=st) \
+            if formats.FORMATS[fmt].assets is not None else []
+        put(st.path(out), data)
     return [out, *written]
 
 
 def render(scene: ir.Scene, png: str, *, renderer: str = "povray", size: tuple[int, int] | None
            = None, quality: int | None = None, pov_path: str | None = None, quiet: bool = False,
-           **kw: Any) -> None:
-    """Render a still with POV-Ray (default) or OpenSCAD; never leaves a partial PNG."""
+           staging: Staging | None = None, **kw: Any) -> None:
+    """Render a still with POV-Ray (default) or OpenSCAD; never leaves a partial PNG.
+
+    ``pov_path``: render that .pov (POV-Ray only): the one staged in ``staging`` when it is
+    there (its assets beside it), else the file on disk, whose assets are expected beside it.
+    Otherwise the scene is emitted to a scratch file, with its assets, in a private folder
+    that is removed afterwards.  With ``staging`` the still is installed by its commit."""
     from procc import renderers as R
     width, height = size or scene.size
-    folder = os.path.dirname(os.path.abspath(png))
     if renderer not in ("povray", "openscad"):
         raise BackendError(f"unknown renderer '{renderer}'", hint="use povray or openscad")
-    if pov_path is not None and renderer == "povray":
-        write_assets(scene, folder)       # they belong to the written .pov: keep them
-        R.render_pov(pov_path, png, size=(width, height), quality=quality or scene.quality,
-                     antialias=scene.antialias, quiet=quiet)
-        return
-    # A still alone: textures and densities are needed beside the temporary scene (POV-Ray
-    # reads files from its own folder only) and are removed again unless they were there.
-    fresh = [n for n in pov_assets(scene) if not os.path.exists(os.path.join(folder, n))]
-    if renderer == "povray":
-        write_assets(scene, folder)
-    try:
-        _render_temp(scene, png, renderer, folder, (width, height), quality, quiet, R, kw)
-    finally:
-        for name in fresh:
-            with contextlib.suppress(OSError):
-                os.unlink(os.path.join(folder, name))
-
-
-def _render_temp(scene: ir.Scene, png: str, renderer: str, folder: str, size: tuple[int, int],
-                 quality: int | None, quiet: bool, R: Any, kw: dict[str, Any]) -> None:
-    width, height = size
-    ext = ".pov" if renderer == "povray" else ".scad"
-    fd, tmp = tempfile.mkstemp(prefix=f".{Path(png).stem}.", suffix=ext, dir=folder)
-    try:
-        with os.fdopen(fd, "wb") as f:
-            f.write(emit(scene, ext[1:], **kw))
+    with _staged(staging) as st:
+        out = st.path(png)
+        if pov_path is not None and renderer == "povray":
+            src = st.temporary(pov_path) or pov_path
+        else:
+            src = _scratch_scene(scene, png, renderer, st, kw)
         if renderer == "povray":
-            R.render_pov(tmp, png, size=(width, height), quality=quality or scene.quality,
+            R.render_pov(src, out, size=(width, height), quality=quality or scene.quality,
                          antialias=scene.antialias, quiet=quiet)
         else:
-            R.render_scad(tmp, png, size=(width, height), camera=scene.camera, quiet=quiet)
-    finally:
-        with contextlib.suppress(OSError):
-            os.unlink(tmp)
+            R.render_scad(src, out, size=(width, height), camera=scene.camera, quiet=quiet)
+
+
+def _scratch_scene(scene: ir.Scene, png: str, renderer: str, st: Staging,
+                   kw: dict[str, Any]) -> str:
+    """The scene emitted for a renderer beside the staged still (POV-Ray: with its textures
+    and density files, which it reads from the scene's folder); never installed."""
+    folder = os.path.dirname(os.path.abspath(png))
+    ext = "pov" if renderer == "povray" else "scad"
+    src = st.path(os.path.join(folder, f".{Path(png).stem}.still.{ext}"), scratch=True)
+    put(src, emit(scene, ext, **kw))
+    if renderer == "povray":
+        for name, data in pov_assets(scene).items():
+            tmp = st.path(os.path.join(folder, name), scratch=True)
+            if not os.path.exists(tmp):           # already staged by a .pov of this run
+                put(tmp, data)
+    return src
 
 
 __all__ = ["load", "check", "diagnose", "build", "emit", "write", "render", "Options", "ProcError",

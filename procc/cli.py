@@ -6,15 +6,17 @@ import argparse
 import contextlib
 import json
 import os
+import signal
 import sys
+import threading
 import traceback
-from typing import Any, Sequence
+from typing import Any, Callable, Iterator, Sequence
 
 import numpy as np
 
-from procc import api, formats, progress
+from procc import api, files, formats, progress, sandbox
 from procc.settings import Options
-from procc.errors import ProcError, SourceSpan, format_error
+from procc.errors import ProcError, SourceSpan, format_error, out_of_memory
 from procc.limits import LIMITS
 
 COMMANDS = ("check", "dump", "stats", "eval")
@@ -53,6 +55,17 @@ def _count(text: str) -> int:
     return int(v)
 
 
+def _seconds(text: str) -> float:
+    """A time budget in seconds: a positive number."""
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number of seconds, got {text!r}") from None
+    if not (v > 0 and v < float("inf")):
+        raise argparse.ArgumentTypeError(f"expected a positive number of seconds, got {text!r}")
+    return v
+
+
 def _scene_options(p: argparse.ArgumentParser) -> None:
     """What every command reading a scene takes: params, seed, search path, limits."""
     p.add_argument("-D", dest="defines", action="append", default=[], metavar="NAME=VALUE",
@@ -67,6 +80,11 @@ def _scene_options(p: argparse.ArgumentParser) -> None:
     for limit in LIMITS:
         lim.add_argument(limit.flag, dest=limit.field, type=_count, default=limit.default,
                          metavar="N", help=f"{limit.counts} (default {limit.default:,})")
+    lim.add_argument("--max-seconds", type=_seconds, metavar="S",
+                     help="stop a run that takes longer than S seconds (default: no limit)")
+    p.add_argument("--sandbox", action="store_true",
+                   help="for untrusted scenes: files confined to the scene's folder and the "
+                        "stdlib, no excerpts of other files, limits on")
     _run_options(p)
 
 
@@ -157,9 +175,58 @@ def options_from(args: argparse.Namespace, sources: dict[str, str] | None = None
         if lim.ceiling is not None and limits[lim.field] > lim.ceiling:
             raise ProcError(f"{lim.flag} can be at most {lim.ceiling:,}, got "
                             f"{limits[lim.field]:,}")
-    return Options(seed=args.seed, defines=_parse_defines(args.defines, sources),
+    opts = Options(seed=args.seed, defines=_parse_defines(args.defines, sources),
                    search=args.search, size=_size(getattr(args, "size", None), limits["max_image"]),
-                   quality=quality, progress=not args.quiet, **limits)
+                   quality=quality, progress=not args.quiet, max_seconds=args.max_seconds,
+                   sandbox=args.sandbox, **limits)
+    return sandbox.effective(opts)
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM, raised where Ctrl-C would be so that the same clean-up runs."""
+
+
+class OutOfTime(KeyboardInterrupt):
+    """The ``--max-seconds`` budget ran out (raised by SIGALRM, like Ctrl-C)."""
+
+
+@contextlib.contextmanager
+def _stop_signals(max_seconds: float | None) -> Iterator[None]:
+    """SIGINT, SIGTERM and the ``--max-seconds`` alarm raise KeyboardInterrupt (subclasses
+    for the last two) in the main thread, wherever the run is, so every temporary file is
+    removed and every renderer stopped on the way out.  A signal that comes while that
+    clean-up runs is ignored (it must finish).  SIGINT stays ignored if it was ignored when
+    procc started (a background job).  Outside the main thread: nothing is installed."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    stopping = [False]
+
+    def raiser(kind: type[KeyboardInterrupt]) -> Callable[[int, Any], None]:
+        def handler(signum: int, frame: Any) -> None:
+            if not stopping[0]:
+                stopping[0] = True
+                raise kind()
+        return handler
+
+    wanted = {signal.SIGTERM: raiser(Terminated), signal.SIGALRM: raiser(OutOfTime)}
+    if signal.getsignal(signal.SIGINT) is not signal.SIG_IGN:
+        wanted[signal.SIGINT] = raiser(KeyboardInterrupt)
+    old = {sig: signal.signal(sig, fn) for sig, fn in wanted.items()}
+    if max_seconds is not None:
+        signal.setitimer(signal.ITIMER_REAL, max_seconds)
+    try:
+        yield
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        for sig, fn in old.items():
+            signal.signal(sig, fn)
+
+
+def disarm_deadline() -> None:
+    """Cancel the ``--max-seconds`` alarm: the outputs are about to be installed."""
+    if threading.current_thread() is threading.main_thread():
+        signal.setitimer(signal.ITIMER_REAL, 0)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -171,20 +238,35 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser(command).parse_args(rest)
     progress.set_enabled(False if args.quiet else None)
     sources: dict[str, str] = {}
+    budget = getattr(args, "max_seconds", None)
+    if budget is None and getattr(args, "sandbox", False):
+        budget = sandbox.DEFAULT_SECONDS          # untrusted input: the time limit is on
     try:
-        return run(command, args, sources)
+        with _stop_signals(budget):
+            return run(command, args, sources)
     except ProcError as err:
-        print(format_error(err, sources or _sources_of(err)), file=sys.stderr)
+        print(format_error(err, {**_sources_of(err, args), **sources}), file=sys.stderr)
         if args.debug:
             traceback.print_exc()
         return 1
+    except OutOfTime:
+        print(format_error(ProcError(f"the run took longer than {budget:g} s (--max-seconds)"),
+                           {}), file=sys.stderr)
+        return 1
+    except Terminated:
+        print("procc: terminated", file=sys.stderr)
+        return 128 + signal.SIGTERM
     except KeyboardInterrupt:
         print("procc: interrupted", file=sys.stderr)
-        return 130
+        return 128 + signal.SIGINT
     except BrokenPipeError:           # `procc dump … | head`: the reader has gone; not an error
         with contextlib.suppress(OSError):
             sys.stdout = open(os.devnull, "w")
         return 0
+    except MemoryError:                # outside a generator (which reports its own)
+        print(format_error(out_of_memory("this run", getattr(args, "max_memory", None)), {}),
+              file=sys.stderr)
+        return 1
     except Exception as err:  # an internal error: a bug in procc, reported as such
         if args.debug:
             traceback.print_exc()
@@ -212,23 +294,12 @@ def _expression_first(argv: list[str]) -> list[str]:
     return argv
 
 
-def _sources_of(err: ProcError) -> dict[str, str]:
-    """Read the files an error points into, for the caret display."""
-    out: dict[str, str] = {}
-    errs = getattr(err, "errors", [err])
-    for e in errs:
-        if e.span is not None and e.span.path not in out:
-            from procc.dsl.imports import STDLIB_PREFIX, read_source
-            path = e.span.path
-            if os.path.isfile(path) or path.startswith(STDLIB_PREFIX):
-                try:
-                    out[path] = read_source(path)
-                except ProcError:          # not UTF-8: show the line with the bad bytes marked
-                    with contextlib.suppress(OSError), open(path, "rb") as f:
-                        out[path] = f.read().decode("utf-8", errors="replace")
-                except OSError:
-                    pass
-    return out
+def _sources_of(err: ProcError, args: argparse.Namespace | None = None) -> dict[str, str]:
+    """The files an error points into that may be shown in its caret display (see
+    procc/sandbox.py: procc sources only; under --sandbox only those of the scene's folder)."""
+    boxed = bool(getattr(args, "sandbox", False))
+    root = sandbox.root_of(args.file) if boxed and args is not None else None
+    return sandbox.excerpt_sources(err, boxed, root)
 
 
 def run(command: str | None, args: argparse.Namespace, sources: dict[str, str]) -> int:
@@ -240,7 +311,7 @@ def run(command: str | None, args: argparse.Namespace, sources: dict[str, str]) 
     if command == "check":
         diags = api.diagnose(args.file, opts)
         for d in api.capped(diags):
-            print(format_error(d, sources or _sources_of(d)), file=sys.stderr)
+            print(format_error(d, {**_sources_of(d, args), **sources}), file=sys.stderr)
         if any(d.kind == "error" or args.werror for d in diags):
             return 1
         if not args.quiet:
@@ -257,7 +328,7 @@ def _build(args: argparse.Namespace, opts: Options, sources: dict[str, str]) -> 
         scene = api.build(args.file, opts)
     shown = api.capped(list(scene.warnings))
     for w in shown:
-        print(format_error(w, sources or _sources_of(w)), file=sys.stderr)
+        print(format_error(w, {**_sources_of(w, args), **sources}), file=sys.stderr)
     if scene.warnings and args.werror:
         n = len(scene.warnings)
         raise ProcError(f"{n} warning{'s' if n > 1 else ''} treated as errors (-Werror)")
@@ -273,15 +344,21 @@ def cmd_compile(args: argparse.Namespace, opts: Options, sources: dict[str, str]
     povs = [o for o in args.outputs if o.lower().endswith(".pov")]
     # Files first, stills last: a still renders from the .pov this run wrote, never a stale one.
     ordered = sorted(args.outputs, key=lambda o: o.lower().endswith(".png"))
-    for out in ordered:
-        if out.lower().endswith(".png"):
-            pov = povs[0] if povs and args.renderer == "povray" else None
-            api.render(scene, out, renderer=args.renderer, size=opts.size, quality=opts.quality,
-                       pov_path=pov, quiet=args.quiet, scad_mode=args.scad_mode)
-        else:
-            with progress.stage(f"write {out}"):
-                api.write(scene, out, scad_mode=args.scad_mode)
-        if not args.quiet:
+    # All or nothing: every output and asset is staged, and installed only when all succeeded.
+    with files.Staging() as st:
+        for out in ordered:
+            if out.lower().endswith(".png"):
+                pov = povs[0] if povs and args.renderer == "povray" else None
+                api.render(scene, out, renderer=args.renderer, size=opts.size,
+                           quality=opts.quality, pov_path=pov, quiet=args.quiet,
+                           scad_mode=args.scad_mode, staging=st)
+            else:
+                with progress.stage(f"write {out}"):
+                    api.write(scene, out, scad_mode=args.scad_mode, staging=st)
+        disarm_deadline()
+        st.commit()
+    if not args.quiet:
+        for out in ordered:
             print(f"wrote {out}", file=sys.stderr)
     return 0
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import contextlib
+import math
 from contextvars import ContextVar
 from dataclasses import dataclass
 from typing import Iterator
@@ -177,3 +178,32 @@ def did_you_mean(name: str, candidates: list[str]) -> str | None:
     import difflib
     close = difflib.get_close_matches(name, candidates, n=1, cutoff=0.6)
     return f"did you mean '{close[0]}'?" if close else None
+
+
+MIB = 1 << 20
+
+
+def check_memory(nbytes: float, what: str, limit_mib: int | None,
+                 span: SourceSpan | None = None, lower: str | None = None) -> None:
+    """Refuse, before allocating, work whose estimate ``nbytes`` passes ``limit_mib`` MiB (the
+    ``--max-memory`` limit; None: no limit).  ``what`` names the object ("terrain 't'"),
+    ``lower`` what to lower ("its resolution").  Backends and kernels' callers use this with
+    plain arguments; generators use ``GenContext.budget``."""
+    if limit_mib is None or nbytes <= limit_mib * MIB:
+        return
+    need = max(1, math.ceil(nbytes / MIB)) if math.isfinite(nbytes) else math.inf
+    hint = (f"lower {lower}, or raise" if lower else "raise") + \
+        " the limit with --max-memory N (in MiB)"
+    shown = f"{need:,}" if math.isfinite(need) else "unbounded"
+    raise LimitExceeded(f"{what} would need about {shown} MiB, more than the limit of "
+                        f"{limit_mib:,} MiB", span, hint=hint)
+
+
+def out_of_memory(what: str, limit_mib: int | None, span: SourceSpan | None = None,
+                  lower: str | None = None) -> "LimitExceeded":
+    """The clean error for a MemoryError caught while building or writing ``what``: the
+    machine gave out below the ``--max-memory`` limit's estimate."""
+    limit = f" (the --max-memory limit is {limit_mib:,} MiB)" if limit_mib else ""
+    return LimitExceeded(f"{what} ran out of memory{limit}", span,
+                         hint=f"lower {lower or 'its sizes'}, or lower --max-memory N so that "
+                              f"such work is refused before it starts")

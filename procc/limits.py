@@ -43,6 +43,7 @@ LIMITS: tuple[Limit, ...] = (
     Limit("nesting", 256, "bracket and block nesting in one file", ceiling=2000),
     Limit("source", 64, "size of one .proc file, in MiB", ceiling=2047),
     Limit("imports", 10, "depth of nested imports", ceiling=100),
+    Limit("memory", 4096, "memory one generator or backend may allocate, in MiB"),
 )
 
 BY_NAME: dict[str, Limit] = {lim.name: lim for lim in LIMITS}

@@ -64,7 +64,7 @@ import numpy as np
 from manifold3d import Manifold
 
 from procc.compiler import ir
-from procc.errors import BackendError
+from procc.errors import BackendError, LimitExceeded, check_memory, out_of_memory
 
 _WELD_STEP = 2.0 ** -40       # weld tolerance, relative to the scene extent
 _WELD_SPAN = 16               # widest cluster welded, in weld tolerances
@@ -433,6 +433,15 @@ def _layers(n: int, edges: np.ndarray) -> np.ndarray:
 # The builder.
 
 
+# Peak bytes handed to manifold3d per triangle and per separate part (a cone, an instance),
+# Python's lowered arrays included.  Fitted to measurements: the unions of 10,000 and 20,000
+# cylinders of 188 triangles each peak at 1.95 and 4.0 GB, examples/meadow.proc (4.3 million
+# triangles in a few hundred instances) at 3.0 GB.  A manifold3d allocation that fails aborts
+# the process, so the estimate must refuse first.
+MANIFOLD_BYTES_PER_TRIANGLE = 680
+MANIFOLD_BYTES_PER_PART = 64 * 1024
+
+
 class ManifoldBuilder:
     """Evaluates placed IR shapes of one scene into Manifolds, caching declarations.
 
@@ -471,6 +480,7 @@ class ManifoldBuilder:
         self._templates: dict[tuple[object, ...], Arrays] = {}
         self._meshes: dict[int, tuple[ir.Mesh, Arrays]] = {}
         self._triangles = 0
+        self._pieces = 0
         self._lowerers: dict[type, Callable[[Any, np.ndarray], _Lowered]] = {
             ir.Sphere: self._lower_sphere, ir.Box: self._lower_box,
             ir.Cylinder: self._lower_cylinder, ir.Cone: self._lower_cone,
@@ -486,6 +496,7 @@ class ManifoldBuilder:
     def build(self, placed: ir.Placed) -> Manifold:
         """Evaluate one placed shape (its own transform included) into a Manifold."""
         self._triangles = 0
+        self._pieces = 0
         low = self.lower(placed, ir.IDENTITY)
         if low.open:
             raise BackendError("an open surface mesh (solid = false) is not a solid", placed.origin)
@@ -496,6 +507,7 @@ class ManifoldBuilder:
     def build_scene(self) -> SceneGeometry:
         """Every object of the scene (camera, lights and ground plane ignored)."""
         self._triangles = 0
+        self._pieces = 0
         parts: list[_Node] = []
         opened: list[Arrays] = []
         for p in self.scene.objects:
@@ -510,6 +522,7 @@ class ManifoldBuilder:
     def bounds(self, placed: ir.Placed, world: np.ndarray = ir.IDENTITY) -> tuple[np.ndarray, np.ndarray]:
         """Bounding box (lo, hi) of a placed shape's lowered triangles under ``world``."""
         self._triangles = 0
+        self._pieces = 0
         low = self.lower(placed, world)
         boxes = [_node_bbox(low.node)] if low.node is not None else []
         boxes += [(v.min(axis=0), v.max(axis=0)) for v, f in low.open if len(v)]
@@ -527,7 +540,7 @@ class ManifoldBuilder:
             if fn is None:
                 raise BackendError(f"cannot mesh a {type(placed.shape).__name__}")
             return fn(placed.shape, m)
-        except BackendError as exc:
+        except (BackendError, LimitExceeded) as exc:
             raise exc.with_span(placed.origin)
         except ValueError as exc:
             raise BackendError(f"cannot mesh {_describe(placed)}: {exc}", placed.origin) from None
@@ -538,6 +551,10 @@ class ManifoldBuilder:
             raise BackendError(f"{what} would need {predicted:,} triangles, more than the limit of "
                                f"{self.max_triangles:,}",
                                hint="lower the detail, or raise the limit with --max-triangles N")
+        self._pieces += n
+        need = predicted * MANIFOLD_BYTES_PER_TRIANGLE + self._pieces * MANIFOLD_BYTES_PER_PART
+        check_memory(need, f"meshing {what}", self.scene.max_memory, None,
+                     "the detail (fewer objects, segments or L-system iterations)")
         self._triangles = predicted
 
     def _template(self, key: tuple[object, ...], make: Callable[[], Manifold]) -> Arrays:
@@ -821,7 +838,7 @@ class ManifoldBuilder:
         if decl is None:
             raise BackendError(f"unknown declaration '{name}'")
         self._building.append(name)
-        saved = self._triangles
+        saved = self._triangles, self._pieces
         try:
             low = self.lower(decl, ir.IDENTITY)
             if low.node is None:
@@ -830,7 +847,7 @@ class ManifoldBuilder:
                 verts, faces = mesh_arrays(self.evaluate(low.node))
         finally:
             self._building.pop()
-            self._triangles = saved
+            self._triangles, self._pieces = saved
         self.declarations_meshed += 1
         out = _Decl(verts, faces.astype(np.int64), tuple(low.open))
         self._decls[name] = out
@@ -881,9 +898,13 @@ class ManifoldBuilder:
         lo = np.min([it.verts.min(axis=(0, 1)) for it in items], axis=0)
         hi = np.max([it.verts.max(axis=(0, 1)) for it in items], axis=0)
         extent = max(float(np.abs(lo).max()), float(np.abs(hi).max()), 1e-300)
-        if _plan(root, _TOUCH * extent):
-            _weld(_all_items(root), _WELD_STEP * extent)
-        return _check(_eval(root), "the scene")
+        try:
+            if _plan(root, _TOUCH * extent):
+                _weld(_all_items(root), _WELD_STEP * extent)
+            return _check(_eval(root), "the scene")
+        except MemoryError:
+            raise out_of_memory("meshing the scene", self.scene.max_memory,
+                                lower="the detail") from None
 
 
 def _positive(x: float, what: str) -> None:

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import contextlib
+import ctypes
 import math
 import os
 import re
@@ -9,9 +11,10 @@ import selectors
 import shutil
 import signal
 import subprocess
+import sys
 import time
 from collections import deque
-from typing import Callable
+from typing import Any, Callable
 
 from procc.compiler import ir
 from procc.errors import RenderError, SourceSpan
@@ -86,41 +89,126 @@ class _Timeout(Exception):
     pass
 
 
-def _run(cmd: list[str], cwd: str, timeout: float | None,
-         on_output: Callable[[str], None] | None = None) -> tuple[int, str]:
-    """Run ``cmd``, streaming its merged stdout/stderr to ``on_output``; kill it on any
-    interruption (timeout, KeyboardInterrupt) before re-raising."""
-    # A session of its own, so that stopping it also stops its children (xvfb-run's Xvfb).
-    proc = subprocess.Popen(cmd, cwd=cwd, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
-                            stderr=subprocess.STDOUT, start_new_session=True)
-    assert proc.stdout is not None
-    deadline = None if timeout is None else time.monotonic() + timeout
-    capture = _Capture()
-    try:
-        with selectors.DefaultSelector() as sel:
-            sel.register(proc.stdout, selectors.EVENT_READ)
-            while True:
-                left = None if deadline is None else deadline - time.monotonic()
-                if left is not None and left <= 0:
-                    raise _Timeout()
-                if not sel.select(timeout=1.0 if left is None else min(left, 1.0)):
-                    continue
-                data = os.read(proc.stdout.fileno(), 65536)
-                if not data:
-                    break
-                capture.add(data)
-                if on_output is not None:
-                    on_output(data.decode("utf-8", "replace"))
-        left = None if deadline is None else max(deadline - time.monotonic(), 0.01)
+_PR_SET_PDEATHSIG = 1       # linux/prctl.h
+_libc: Any = None
+
+
+def _die_with_parent_fn() -> Callable[[], None] | None:
+    """A ``preexec_fn`` that makes the child get SIGKILL when procc dies (Linux's
+    ``PR_SET_PDEATHSIG``; the C library is loaded here, before the fork), or None elsewhere."""
+    global _libc
+    if not sys.platform.startswith("linux"):
+        return None
+    if _libc is None:
         try:
-            rc = proc.wait(timeout=left)
-        except subprocess.TimeoutExpired:
-            raise _Timeout() from None
+            _libc = ctypes.CDLL(None, use_errno=True)
+            _libc.prctl
+        except (OSError, AttributeError):
+            _libc = False
+    if not _libc:
+        return None
+    parent, prctl = os.getpid(), _libc.prctl
+
+    def preexec() -> None:                 # in the child, between fork and exec
+        prctl(_PR_SET_PDEATHSIG, int(signal.SIGKILL), 0, 0, 0)
+        if os.getppid() != parent:         # procc died before the line above
+            os._exit(1)
+    return preexec
+
+
+# Watches a tool's process group from outside it: when procc dies (even by SIGKILL) the pipe
+# on its stdin closes without the byte procc writes when it is done with the tool, and the
+# group is stopped.  Needed where the tool runs children (xvfb-run: Xvfb and openscad) that
+# PR_SET_PDEATHSIG on the direct child does not reach.
+_WATCHDOG = """import os, signal, sys, time
+if os.read(0, 1):
+    sys.exit()
+for sig in (signal.SIGTERM, signal.SIGKILL):
+    try:
+        os.killpg(int(sys.argv[1]), sig)
+    except OSError:
+        sys.exit()
+    time.sleep(2)
+"""
+
+
+def _watchdog(pgid: int) -> tuple[subprocess.Popen[bytes], int] | None:
+    """Start the watchdog of process group ``pgid``; it and the write end of its pipe."""
+    r, w = os.pipe()
+    try:
+        dog = subprocess.Popen([sys.executable, "-S", "-c", _WATCHDOG, str(pgid)], stdin=r,
+                               stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                               start_new_session=True)
+    except OSError:
+        os.close(w)
+        return None
+    finally:
+        os.close(r)
+    return dog, w
+
+
+def _call_off(watch: tuple[subprocess.Popen[bytes], int] | None) -> None:
+    if watch is None:
+        return
+    dog, w = watch
+    with contextlib.suppress(OSError):
+        os.write(w, b"x")
+    os.close(w)
+    with contextlib.suppress(subprocess.TimeoutExpired):
+        dog.wait(timeout=2.0)
+
+
+def _run(cmd: list[str], cwd: str, timeout: float | None,
+         on_output: Callable[[str], None] | None = None, *, children: bool = False
+         ) -> tuple[int, str]:
+    """Run ``cmd``, streaming its merged stdout/stderr to ``on_output``; kill it on any
+    interruption (timeout, KeyboardInterrupt, SIGTERM and ``--max-seconds``, which procc
+    raises as KeyboardInterrupt) before re-raising.  The tool dies with procc even when procc
+    is killed outright: by ``PR_SET_PDEATHSIG``, and for a tool that runs ``children`` by a
+    watchdog process."""
+    # A session of its own, so that stopping it also stops its children (xvfb-run's Xvfb), and
+    # a Ctrl-C at the terminal reaches procc only, which then stops the tool and cleans up.
+    proc = subprocess.Popen(cmd, cwd=cwd, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT, start_new_session=True,
+                            preexec_fn=_die_with_parent_fn())
+    assert proc.stdout is not None
+    watch = None
+    try:
+        watch = _watchdog(proc.pid) if children else None
+        return _collect(proc, timeout, on_output)
     except BaseException:
         _stop(proc)
         raise
     finally:
         proc.stdout.close()
+        _call_off(watch)
+
+
+def _collect(proc: subprocess.Popen[bytes], timeout: float | None,
+             on_output: Callable[[str], None] | None) -> tuple[int, str]:
+    """Read a running tool's output until it exits; its exit status and the output."""
+    assert proc.stdout is not None
+    deadline = None if timeout is None else time.monotonic() + timeout
+    capture = _Capture()
+    with selectors.DefaultSelector() as sel:
+        sel.register(proc.stdout, selectors.EVENT_READ)
+        while True:
+            left = None if deadline is None else deadline - time.monotonic()
+            if left is not None and left <= 0:
+                raise _Timeout()
+            if not sel.select(timeout=1.0 if left is None else min(left, 1.0)):
+                continue
+            data = os.read(proc.stdout.fileno(), 65536)
+            if not data:
+                break
+            capture.add(data)
+            if on_output is not None:
+                on_output(data.decode("utf-8", "replace"))
+    left = None if deadline is None else max(deadline - time.monotonic(), 0.01)
+    try:
+        rc = proc.wait(timeout=left)
+    except subprocess.TimeoutExpired:
+        raise _Timeout() from None
     return rc, capture.text()
 
 
@@ -424,7 +512,7 @@ def render_scad(scad_path: str, png_path: str, *, size: tuple[int, int] = (640, 
             exe, "--hardwarnings", "-o", tmp, f"--imgsize={w},{h}",
             *scad_camera_args(camera, (w, h)), "--colorscheme=Tomorrow", os.path.basename(scad)]
         try:
-            rc, output = _run(cmd, os.path.dirname(scad), timeout)
+            rc, output = _run(cmd, os.path.dirname(scad), timeout, children=xvfb is not None)
             err = scad_error(output, scad, rc)
             if err is not None:
                 raise err

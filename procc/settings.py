@@ -35,6 +35,9 @@ class Options:
     max_nesting: int = LIMIT["nesting"]
     max_source: int = LIMIT["source"]
     max_imports: int = LIMIT["imports"]
+    max_memory: int = LIMIT["memory"]              # MiB
+    max_seconds: float | None = None               # wall-clock budget of a run (None: none)
+    sandbox: bool = False                          # untrusted input: files confined, see docs
     size: tuple[int, int] | None = None
     quality: int | None = None
     progress: bool = False

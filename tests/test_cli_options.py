@@ -92,7 +92,7 @@ def test_raising_the_work_limit_lets_a_big_image_through(proc_file: ProcFile) ->
     refused = run_procc("check", str(src))
     assert refused.returncode == 1 and "too much work" in refused.stderr
     assert "--max-work N" in refused.stderr
-    assert run_procc("check", str(src), "--max-work", "3e10").returncode == 0
+    assert run_procc("check", str(src), "--max-work", "3e10", "--max-memory", "65536").returncode == 0
 
 
 def test_image_and_import_limits(proc_file: ProcFile, tmp_path: Path) -> None:

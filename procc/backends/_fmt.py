@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 import re
-from typing import Iterable
+from typing import Callable, Iterable
 
 import numpy as np
 
@@ -49,23 +49,35 @@ def vec(v: Iterable[float], digits: int = 10, brackets: str = "<>") -> str:
     return brackets[0] + ", ".join(num(c, digits) for c in v) + brackets[1]
 
 
+_CHUNK_ROWS = 1 << 16     # rows formatted at once: bounds the temporary string arrays
+
+
 def array_rows(a: np.ndarray, digits: int = 8, brackets: str = "<>", per_line: int = 4) -> str:
-    """Format an (N, k) array as comma-separated vectors, a few per line, vectorised."""
+    """Format an (N, k) array as comma-separated vectors, a few per line, vectorised (in
+    chunks of rows, so the temporary fixed-width string arrays stay small)."""
     a = np.asarray(a, dtype=float)
     check_finite(a)
-    flat = np.char.mod(f"%.{digits}g", np.where(a == 0, 0.0, a).ravel()).reshape(a.shape)
-    items = [brackets[0] + ",".join(row) + brackets[1] for row in flat.tolist()]
-    lines = [",".join(items[i:i + per_line]) for i in range(0, len(items), per_line)]
-    return ",\n".join(lines)
+    return _rows(a, lambda part: np.char.mod(f"%.{digits}g", np.where(part == 0, 0.0, part)),
+                 brackets, per_line)
 
 
 def int_rows(a: np.ndarray, brackets: str = "<>", per_line: int = 6) -> str:
     """Format an (N, k) integer array as vectors."""
     a = np.asarray(a, dtype=np.int64)
-    flat = np.char.mod("%d", a.ravel()).reshape(a.shape)
-    items = [brackets[0] + ",".join(row) + brackets[1] for row in flat.tolist()]
-    lines = [",".join(items[i:i + per_line]) for i in range(0, len(items), per_line)]
-    return ",\n".join(lines)
+    return _rows(a, lambda part: np.char.mod("%d", part), brackets, per_line)
+
+
+def _rows(a: np.ndarray, fmt: Callable[[np.ndarray], np.ndarray], brackets: str,
+          per_line: int) -> str:
+    step = max(per_line, _CHUNK_ROWS - _CHUNK_ROWS % per_line)   # whole lines per chunk
+    chunks: list[str] = []
+    for start in range(0, len(a), step):
+        part = a[start:start + step]
+        rows = fmt(part.ravel()).reshape(part.shape).tolist()
+        items = [brackets[0] + ",".join(row) + brackets[1] for row in rows]
+        chunks.append(",\n".join(",".join(items[i:i + per_line])
+                                  for i in range(0, len(items), per_line)))
+    return ",\n".join(chunks)
 
 
 def ident(name: str, prefix: str = "P_") -> str:

@@ -18,6 +18,7 @@ from typing import Any, Callable, Iterator
 
 import numpy as np
 
+from procc import sandbox
 from procc.compiler import ir
 from procc.compiler.plugin import (GENERATORS, SHAPE_FUNCS, Built, GenContext,  # noqa: F401
                                    Unbuilt, generator)
@@ -28,7 +29,9 @@ from procc.compiler.scope import (ChainResolver, DeclInstance, DeclRef, ModuleSc
 from procc.dsl import ast
 from procc.dsl.imports import Program
 from procc.settings import Options, decl_rng, derive_rng, lazy_rng
-from procc.errors import EvalError, LimitExceeded, ProcError, ProcErrors, SourceSpan, did_you_mean
+from procc.errors import (EvalError, LimitExceeded, ProcError, ProcErrors, SourceSpan,
+                          check_memory, did_you_mean, out_of_memory)
+from procc.limits import LIMIT
 
 
 PRIMITIVES = ("sphere", "box", "cylinder", "cone", "torus", "plane", "mesh")
@@ -53,6 +56,7 @@ class Evaluator:
         self.assets: dict[str, bytes] = {}          # files the compiler made (image maps)
         self.asset_names: set[str] = set()          # every asset name handed out
         self.repeat_count = 0
+        self._predicted = False                     # inside a repeat whose total was foreseen
         self._here: tuple[str, ...] = ("unplaced",)   # the statement a shape function serves
 
     def rng_for(self, kind: str, span: SourceSpan | None = None,
@@ -67,7 +71,12 @@ class Evaluator:
     # -- entry point --
     def run(self) -> ir.Scene:
         """The scene.  In check mode an error stops only its own top-level statement or
-        declaration: every one is evaluated and the errors are raised together."""
+        declaration: every one is evaluated and the errors are raised together.  Under
+        --sandbox, files are read only from the scene's folder and the stdlib."""
+        with sandbox.confined(self.program.sandbox_root):
+            return self._run()
+
+    def _run(self) -> ir.Scene:
         self.errors: list[ProcError] = []
         if self.main.errors and not self.options.check_only:
             raise ProcErrors(list(self.main.errors))   # (check mode: check.py reports them)
@@ -80,8 +89,10 @@ class Evaluator:
                            self.options.seed, {})
         settings = self.guard(self.scene_settings) or {}
         if self.options.check_only:
+            names = block_names(self.main.module.statements)     # once, not per statement
             objects = [o for s in self.main.module.statements
-                       for o in self.guard(lambda: list(self.statements((s,), self.main)))
+                       for o in self.guard(lambda: list(self.statements((s,), self.main,
+                                                                        names=names)))
                        or ()]
         else:
             objects = list(self.statements(self.main.module.statements, self.main))
@@ -91,7 +102,8 @@ class Evaluator:
         return ir.Scene(objects=tuple(objects), declarations=dict(self.declarations),
                         materials=dict(self.materials), assets=dict(self.assets),
                         source=self.program.main, stats=stats,
-                        max_triangles=self.options.max_triangles, **settings)
+                        max_triangles=self.options.max_triangles,
+                        max_memory=self.options.max_memory, **settings)
 
     def guard(self, fn: Callable[..., Any], *args: Any) -> Any:
         """``fn(*args)``; in check mode a ProcError is collected (and None returned)."""
@@ -170,9 +182,14 @@ class Evaluator:
             if isinstance(s, ast.Place):
                 yield self.shape_item(s.item, resolver, (*at, names[id(s.item)]))
             elif isinstance(s, ast.Repeat):
-                for bound in self.loop(s.vars, s.where, resolver, s.span, (*at, names[id(s)])):
-                    yield from self.statements(s.body, ChainResolver(bound, resolver),
-                                               (*at, iteration_name(bound)), names)
+                outermost = self.predict_repeats(s, resolver)
+                try:
+                    for bound in self.loop(s.vars, s.where, resolver, s.span,
+                                           (*at, names[id(s)])):
+                        yield from self.statements(s.body, ChainResolver(bound, resolver),
+                                                   (*at, iteration_name(bound)), names)
+                finally:
+                    self._predicted = self._predicted and not outermost
             elif isinstance(s, (ast.Decl, ast.Param)) and resolver is not self.main:
                 raise EvalError("declarations belong at the top level, not inside repeat",
                                 s.span)
@@ -214,6 +231,23 @@ class Evaluator:
                 raise LimitExceeded(f"repeats placed more than {self.options.max_repeat} things",
                                     span, hint="raise it with --max-repeat N")
             yield bound
+
+    def predict_repeats(self, rep: ast.Repeat | ast.ShapeRepeat, resolver: Any) -> bool:
+        """Refuse at once a repeat whose nested repeats will pass ``--max-repeat``: the
+        iterations its static structure is sure to run (ranges of constant expressions, loops
+        without ``where``, multiplied through the nesting) are counted before the first one.
+        Only the outermost repeat predicts; True when this is it."""
+        if self._predicted:
+            return False
+        sure = _sure_iterations(rep, resolver, frozenset())
+        total = self.repeat_count + sure
+        if total > self.options.max_repeat and _has_nested_repeat(rep):
+            raise LimitExceeded(f"these nested repeats run {sure:,} iterations (every level "
+                                f"counted), more than the limit "
+                                f"of {self.options.max_repeat:,}", rep.span,
+                                hint="raise it with --max-repeat N")
+        self._predicted = True
+        return True
 
     # -- shapes --
     def shape_item(self, item: ast.ShapeItem, resolver: Any, at: tuple[str, ...]
@@ -278,9 +312,14 @@ class Evaluator:
         names = block_names(items) if names is None else names
         for it in items:
             if isinstance(it, ast.ShapeRepeat):
-                for bound in self.loop(it.vars, it.where, resolver, it.span, (*at, names[id(it)])):
-                    yield from self.csg_children(it.children, ChainResolver(bound, resolver),
-                                                 (*at, iteration_name(bound)), names)
+                outermost = self.predict_repeats(it, resolver)
+                try:
+                    for bound in self.loop(it.vars, it.where, resolver, it.span,
+                                           (*at, names[id(it)])):
+                        yield from self.csg_children(it.children, ChainResolver(bound, resolver),
+                                                     (*at, iteration_name(bound)), names)
+                finally:
+                    self._predicted = self._predicted and not outermost
             else:
                 yield self.shape_item(it, resolver, (*at, names[id(it)]))
 
@@ -322,8 +361,8 @@ class Evaluator:
             except (ValueError, FloatingPointError, OverflowError, ZeroDivisionError) as err:
                 raise EvalError(f"{decl.kind} '{decl.name}': {err}", decl.name_span) from None
             except MemoryError:
-                raise LimitExceeded(f"{decl.kind} '{decl.name}' ran out of memory; lower its "
-                                    f"sizes", decl.name_span) from None
+                raise out_of_memory(f"{decl.kind} '{decl.name}'", self.options.max_memory,
+                                    decl.name_span) from None
         finally:
             self.building.discard(key)
         for name in set(self.materials) - before:   # the generator's own materials point at it
@@ -370,7 +409,8 @@ class Evaluator:
         args = [eval_in(a, resolver, rng) for a in call.args]
         kw = {k: eval_in(v, resolver, rng) for k, v in call.kwargs}
         spans = [a.span for a in call.args] + [v.span for _, v in call.kwargs]
-        shape = make_primitive(name, args, kw, call.span, spans, self.program.main)
+        shape = make_primitive(name, args, kw, call.span, spans, self.program.main,
+                               self.options.max_memory)
         return ir.Placed(shape, origin=call.span)
 
     # -- materials --
@@ -454,8 +494,10 @@ def _num_arg(args: list[Value], kw: dict[str, Value], i: int, key: str, spans: l
 
 
 def make_primitive(name: str, args: list[Value], kw: dict[str, Value], span: SourceSpan,
-                   spans: list[SourceSpan], main: str) -> ir.Shape:
-    """Build a primitive shape from call arguments, checking sizes."""
+                   spans: list[SourceSpan], main: str,
+                   max_memory: int | None = LIMIT["memory"]) -> ir.Shape:
+    """Build a primitive shape from call arguments, checking sizes (a mesh file's expected
+    memory against ``max_memory`` MiB)."""
     _check_call(name, args, kw, span)
     def positive(key: str, i: int, default: float | None = None) -> float:
         v = _num_arg(args, kw, i, key, spans, span, name, default)
@@ -495,9 +537,12 @@ def make_primitive(name: str, args: list[Value], kw: dict[str, Value], span: Sou
         v = kw.get("file", args[0] if args else None)
         if not isinstance(v, str):
             raise EvalError("mesh() needs a file name: mesh(\"model.stl\")", span)
-        from procc.compiler.meshio import read_mesh
+        from procc.compiler.meshio import estimate_bytes, read_mesh
         base = os.path.dirname(os.path.abspath(main)) if not main.startswith("<") else os.getcwd()
         path = v if os.path.isabs(v) else os.path.join(base, v)
+        sandbox.check(path, sandbox.active(), spans[0] if spans else span, "mesh", written=v)
+        check_memory(estimate_bytes(path), f"mesh {v!r}", max_memory,
+                     spans[0] if spans else span, "the mesh's size (simplify it)")
         try:
             verts, faces = read_mesh(path)
         except OSError as err:
@@ -505,6 +550,9 @@ def make_primitive(name: str, args: list[Value], kw: dict[str, Value], span: Sou
                             spans[0] if spans else span) from None
         except ValueError as err:
             raise EvalError(f"cannot read mesh {v!r}: {err}", spans[0] if spans else span) from None
+        except MemoryError:
+            raise out_of_memory(f"mesh {v!r}", max_memory, spans[0] if spans else span,
+                                "the mesh's size") from None
         return ir.Mesh(verts, faces)
     raise EvalError(f"unknown primitive '{name}'", span)
 
@@ -555,6 +603,7 @@ def _image_asset(p: Props, ref: DeclRef, name: str, assets: dict[str, bytes]) ->
     here = ref.scope.path
     base = os.getcwd() if here.startswith("<") else os.path.dirname(os.path.abspath(here))
     path = v if os.path.isabs(v) else os.path.join(base, v)
+    sandbox.check(path, ref.scope.program.sandbox_root, span, "image", written=v)
     try:
         with open(path, "rb") as f:
             data = f.read()
@@ -606,6 +655,72 @@ def evaluate(program: Program, options: Options,
             return Evaluator(program, options, scopes).run()
     except RecursionError:
         raise LimitExceeded("the scene is nested too deeply to evaluate") from None
+
+
+def _has_nested_repeat(rep: ast.Repeat | ast.ShapeRepeat) -> bool:
+    body = rep.body if isinstance(rep, ast.Repeat) else rep.children
+    return any(isinstance(x, (ast.Repeat, ast.ShapeRepeat)) or
+               (isinstance(x, ast.Place) and _shape_repeats(x.item)) for x in body) or \
+        any(_shape_repeats(x) for x in body if isinstance(x, ast.ShapeItem))
+
+
+def _shape_repeats(item: ast.ShapeItem) -> bool:
+    return isinstance(item.shape, ast.CsgShape) and any(
+        isinstance(c, ast.ShapeRepeat) or _shape_repeats(c) for c in item.shape.children)
+
+
+_STATIC_EXPR = (ast.Num, ast.Name, ast.BinOp, ast.Unary, ast.Cond)
+
+
+def _is_static(e: Any, bound: frozenset[str]) -> bool:
+    """An expression with the same value in every iteration: numbers, arithmetic and names
+    of constants (no call, no ``±``, no loop variable)."""
+    if isinstance(e, ast.Name):
+        return e.parts[0] not in bound
+    if not isinstance(e, _STATIC_EXPR):
+        return False
+    return all(_is_static(getattr(e, f), bound) for f in ("left", "right", "operand", "test",
+                                                            "then", "other") if hasattr(e, f))
+
+
+def _sure_iterations(rep: ast.Repeat | ast.ShapeRepeat, resolver: Any,
+                     bound: frozenset[str]) -> int:
+    """How many loop iterations (counted as ``Evaluator.loop`` counts them) running ``rep``
+    once is sure to make: a lower bound, 0 for a loop with ``where`` or a range that is not
+    the same in every iteration of the loops around it."""
+    if rep.where is not None:
+        return 0
+    count = 1
+    for v in rep.vars:
+        if not (_is_static(v.start, bound) and _is_static(v.stop, bound)):
+            return 0
+        try:
+            lo = eval_in(v.start, resolver, None)
+            hi = eval_in(v.stop, resolver, None)
+            lo, hi = float(lo), float(hi)
+        except Exception:        # a prediction never fails: the loop reports it
+            return 0
+        if not (math.isfinite(lo) and math.isfinite(hi)) or lo != round(lo) or hi != round(hi):
+            return 0
+        count *= max(int(hi) - int(lo) + 1, 0)
+    inner = bound | {v.name for v in rep.vars}
+    body = rep.body if isinstance(rep, ast.Repeat) else rep.children
+    per = 1
+    for x in body:
+        if isinstance(x, (ast.Repeat, ast.ShapeRepeat)):
+            per += _sure_iterations(x, resolver, inner)
+        elif isinstance(x, ast.Place):
+            per += _shape_iterations(x.item, resolver, inner)
+        elif isinstance(x, ast.ShapeItem):
+            per += _shape_iterations(x, resolver, inner)
+    return count * per
+
+
+def _shape_iterations(item: ast.ShapeItem, resolver: Any, bound: frozenset[str]) -> int:
+    if not isinstance(item.shape, ast.CsgShape):
+        return 0
+    return sum(_sure_iterations(c, resolver, bound) if isinstance(c, ast.ShapeRepeat)
+               else _shape_iterations(c, resolver, bound) for c in item.shape.children)
 
 
 def finite_or_error(a: np.ndarray, what: str, span: SourceSpan | None) -> np.ndarray:

@@ -31,6 +31,9 @@ from procc.dsl import ast
 from procc.errors import EvalError, LimitExceeded, SourceSpan, warn
 
 
+# Peak bytes of a cloth simulation per vertex (measured: about 3,800 between 150 x 150 and
+# 300 x 300 grids): springs, the implicit integrator's sparse system, frames, collisions.
+CLOTH_BYTES_PER_VERTEX = 4096
 _CLOTH_INTEGRATORS = [m.value for m in cloth.ClothIntegrator]
 
 
@@ -164,6 +167,7 @@ def read_cloth(ctx: GenContext) -> tuple[cloth.ClothSpec, list[Entry]]:
         raise LimitExceeded(f"{name}: a {nx} x {ny} grid has {nx * ny:,} vertices, more than "
                             f"the limit of {ctx.options.max_particles:,}", p.item("grid").span,
                             hint="use a coarser grid, or raise the limit with --max-particles N")
+    ctx.budget(CLOTH_BYTES_PER_VERTEX * nx * ny, p.item("grid").span, "its grid")
     u, v = np.array([1.0, 0.0, 0.0]), np.array([0.0, -1.0, 0.0])
     axes = p.item("axes")
     if axes is not None:
@@ -248,6 +252,7 @@ def _cloth_mesh(ctx: GenContext, name: str) -> tuple[np.ndarray, np.ndarray]:
         raise LimitExceeded(f"{name}: the shape has {n:,} vertices, more than the limit of "
                             f"{ctx.options.max_particles:,}", span,
                             hint="use a coarser shape, or raise the limit with --max-particles N")
+    ctx.budget(CLOTH_BYTES_PER_VERTEX * n, span, "its shape's vertex count")
     return verts + p.vec("at", (0.0, 0.0, 0.0)), faces
 
 

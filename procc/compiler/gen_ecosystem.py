@@ -23,7 +23,7 @@ from typing import Any, Callable, TypeGuard
 
 import numpy as np
 
-from procc import progress
+from procc import progress, sandbox
 from procc.compiler import ir
 from procc.compiler.evaluate import PRIMITIVES, make_primitive
 from procc.compiler.plugin import GENERATORS, Built, GenContext, generator
@@ -281,16 +281,19 @@ def _density(p: Props, streams: _Streams, what: str, area: tuple[float, float, f
     return [field_function(it.args[0].value, p.resolver, streams, what, area)]
 
 
-def read_grey_image(name: str, span: SourceSpan) -> np.ndarray:
+def read_grey_image(name: str, span: SourceSpan, sandbox_root: str | None = None
+                    ) -> np.ndarray:
     """A PNG (or any image Pillow reads) as greyscale values in [0, 1], shape (H, W).
 
-    The path is relative to the folder of the file the call is written in.  16-bit greyscale
-    maps 0..65535 to 0..1 and 8-bit greyscale 0..255; colour images are converted to their luma
-    (ITU-R 601), and an alpha channel is ignored."""
+    The path is relative to the folder of the file the call is written in; with
+    ``sandbox_root`` (or inside ``sandbox.confined``) it must stay in that folder (see
+    procc/sandbox.py).  16-bit greyscale maps 0..65535 to 0..1 and 8-bit greyscale 0..255;
+    colour images are converted to their luma (ITU-R 601), and an alpha channel is ignored."""
     from PIL import Image
     base = (os.path.dirname(os.path.abspath(span.path)) if span.path and
             not span.path.startswith("<") else os.getcwd())
     path = name if os.path.isabs(name) else os.path.join(base, name)
+    sandbox.check(path, sandbox_root or sandbox.active(), span, "image", written=name)
     try:
         with Image.open(path) as im:
             w, h = im.size
@@ -332,13 +335,25 @@ def _image_hook(comp: ExprCompiler, e: ast.Call, args: list[Compiled],
             if not isinstance(name, str):
                 raise EvalError(f'image takes a file name in quotes, got {describe(name)}',
                                 e.args[0].span)
-            cache["pixels"] = read_grey_image(name, span)
+            cache["pixels"] = read_grey_image(name, span, _sandbox_root(comp.resolver))
         x, z = (np.broadcast_to(np.asarray(ctx.env[k], dtype=float), (ctx.n,)) for k in "xz")
         return ecosystem.image_density(cache["pixels"], area, x, z)
     return run
 
 
 EXTERNAL_FUNCS["image"] = _image_hook
+
+
+def _sandbox_root(resolver: Any) -> str | None:
+    """The sandbox root of the program a resolver's chain of scopes ends in (None: none)."""
+    for _ in range(10_000):
+        program = getattr(resolver, "program", None)
+        if program is not None:
+            return getattr(program, "sandbox_root", None)
+        resolver = getattr(resolver, "parent", None)
+        if resolver is None:
+            return None
+    return None
 
 
 def _seed_steps(p: Props, where: str) -> tuple[int, int | None]:

@@ -44,7 +44,8 @@ from procc.compiler.kernels import terrain
 from procc.compiler.props import Props, as_float, as_vec
 from procc.compiler.scope import ChainResolver, DeclInstance, DeclRef, eval_in
 from procc.dsl import ast
-from procc.errors import EvalError, LimitExceeded, SourceSpan, did_you_mean, warn
+from procc.errors import (EvalError, LimitExceeded, SourceSpan, check_memory, did_you_mean,
+                          warn)
 
 _TRANSFORM_KEYS = ("scale", "rotate", "translate", "at", "matrix")
 _BASE_SYMBOLS = ("segment", "triangle", "tetrahedron", "point")
@@ -628,6 +629,13 @@ def _escape_limits(ctx: GenContext, p: Props, w: int, h: int, iters: int) -> Non
                             f"{o.max_work:,})", it.span if it else ctx.decl.name_span,
                             hint="lower the resolution or the iterations, or raise the limit "
                                  "with --max-work N")
+    it = p.item("resolution")
+    ctx.budget(ESCAPE_BYTES_PER_PIXEL * w * h, it.span if it else None, "its resolution")
+
+
+# Peak bytes of one escape image per pixel (measured: about 102 at 2048 x 2048): the complex
+# orbit, counts, smoothed values, palette lookups and the RGB image.
+ESCAPE_BYTES_PER_PIXEL = 112
 
 
 def _julia_connected(ctx: GenContext, p: Props, c: complex, power: int) -> dict[str, Any]:
@@ -775,6 +783,10 @@ def heightfield_shape(ev: Evaluator, call: ast.Call, resolver: Any) -> ir.Placed
             raise EvalError(f"heightfield() resolution must be 2..4097, got {n}",
                             kw["resolution"][1])
     step = min(max(1, math.ceil(max(wid, hgt) / n)), max(1, min(wid, hgt) // 2))
+    from procc.compiler.gen_terrain import TERRAIN_BYTES_PER_VERTEX
+    check_memory(TERRAIN_BYTES_PER_VERTEX * (-(-wid // step)) * (-(-hgt // step)),
+                 f"heightfield of '{src.ref.decl.name}'", ev.options.max_memory,
+                 kw["resolution"][1] if "resolution" in kw else call.span, "its resolution")
     default = np.array([10.0, 2.0, 10.0 * hgt / wid])
     size = as_vec(kw["size"][0], kw["size"][1], "heightfield size", 3) if "size" in kw else default
     if (size <= 0).any():

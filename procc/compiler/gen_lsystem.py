@@ -523,9 +523,41 @@ def _surface(ctx: GenContext, name: str, span: SourceSpan) -> str:
     return ctx.ev.build(v.call_value([], {}, span), span)
 
 
+# Peak bytes per module of the word that is drawn: the word (ids, counts, parameters) and its
+# rewriting temporaries, then the turtle's segments, widths and colours (measured: about 165
+# for F -> F+F, 55 for a word of mostly brackets and undrawn modules); 16 more per parameter.
+LSYSTEM_BYTES_PER_MODULE = 176
+
+
+def predict_growth(spec: LSpec, ctx: GenContext) -> None:
+    """Refuse at once, before deriving anything, an L-system whose predicted word passes the
+    ``--max-modules`` limit (exact for deterministic rules, the expected length for
+    stochastic ones) or whose word would need more than ``--max-memory``."""
+    if spec.decompose is not None:
+        return
+    limit = ctx.options.max_modules
+    sizes = lsystem.expected_lengths(spec.axiom, spec.grammar, spec.iterations,
+                                     stop_above=limit)
+    if sizes is None:
+        return
+    if sizes[-1] > limit:
+        step = len(sizes) - 1
+        stochastic = any(p.prob is not None for p in spec.grammar.productions)
+        about = "about " if stochastic else ""
+        raise LimitExceeded(f"lsystem '{spec.name}': step {step} would produce {about}"
+                            f"{sizes[-1]:,.0f} modules{' (expected)' if stochastic else ''}, "
+                            f"more than the limit of {limit:,}", spec.span,
+                            hint="lower iterations, or raise the limit with --max-modules N")
+    width = max([int(spec.axiom.params.shape[1])]
+                + [len(sm.args) for p in spec.grammar.productions for sm in p.successor])
+    ctx.budget(sizes[-1] * (LSYSTEM_BYTES_PER_MODULE + 16 * width), spec.span,
+               "its iterations")
+
+
 @generator("lsystem")
 def build_lsystem(ctx: GenContext) -> Built:
     spec = read_spec(ctx)
+    predict_growth(spec, ctx)
     if ctx.checking:                   # no derivation: every ~surface the rules name is checked
         for sname in spec.surfaces:
             _surface(ctx, sname, spec.span)
@@ -533,6 +565,8 @@ def build_lsystem(ctx: GenContext) -> Built:
     opts = ctx.options
     word = derive(spec, spec.iterations, ctx.rng, opts.max_modules, spec.name)
     drawn = _homomorphism(spec, word, ctx.rng, opts.max_modules)
+    ctx.budget(len(drawn) * (LSYSTEM_BYTES_PER_MODULE + 16 * int(drawn.params.shape[1])),
+               spec.span, "its iterations")
     with progress.Progress(f"turtle {spec.name}", 1) as bar:
         res = _scaled(turtle.interpret(drawn, spec.turtle), spec.unit)
         bar.update(1)

@@ -907,11 +907,19 @@ def state_lines(res: SimResult) -> str:
     return "".join(line + "\n" for line in lines)
 
 
+# Peak bytes per particle of a run: state, forces and the integrator's temporaries, the
+# neighbour grid, the drawn result; a trail keeps 24 more per sample.
+PARTICLE_BYTES = 512
+
+
 @generator("particles")
 def build_particles(ctx: GenContext) -> Built:
     spec, renders, by, ents = read_particles(ctx)
     start_rng = copy.deepcopy(ctx.rng)
     sim = simulation(spec, ctx.rng, ctx.options.max_particles)
+    most = particles.predict_total(spec.kinds, sim.counts)
+    ctx.budget(most * (PARTICLE_BYTES + 24 * max(spec.trail_samples, 1)), lower="the rates, "
+               "counts or duration")
     if ctx.checking:                   # the limits are checked; the simulation is not run
         return ctx.stand_in(read_material(ctx, ctx.props, ents, f"{ctx.name}.particles",
                                           (0.85, 0.88, 0.95)))

@@ -440,6 +440,13 @@ def _material_or(ctx: GenContext, p: Props, default: ir.Material) -> str:
     return default.name
 
 
+# Peak bytes a terrain allocates per height sample (measured: about 225 for `resolution 1001`
+# and 236 for `method triangles levels 10`): the grid, vertices, normals, faces, colours,
+# slopes and the temporaries of the subdivision.
+TERRAIN_BYTES_PER_VERTEX = 256
+CLOUD_BYTES_PER_CELL = 160      # the sample coordinates, the noise octaves' temporaries
+
+
 def _check_triangles(ctx: GenContext, count: int, span: SourceSpan | None, what: str) -> None:
     limit = ctx.options.max_triangles
     if count > limit:
@@ -713,6 +720,8 @@ def _triangle_grid(ctx: GenContext, p: Props) -> tuple[np.ndarray, int]:
     lv_it = p.item("levels")
     _check_triangles(ctx, 2 * 4**levels, lv_it.span if lv_it else ctx.decl.name_span,
                      f"terrain '{ctx.decl.name}'")
+    ctx.budget(TERRAIN_BYTES_PER_VERTEX * (2**levels + 1) ** 2,
+               lv_it.span if lv_it else None, "its levels")
     rough = p.num("roughness", 0.5, lo=0.0, lo_open=True)
     if rough >= 1.0:
         it = p.item("roughness")
@@ -742,6 +751,8 @@ def build_terrain(ctx: GenContext) -> Built:
         res_it = p.item("resolution")
         _check_triangles(ctx, 2 * (n - 1) ** 2, res_it.span if res_it else ctx.decl.name_span,
                          f"terrain '{ctx.decl.name}'")
+        ctx.budget(TERRAIN_BYTES_PER_VERTEX * n * n, res_it.span if res_it else None,
+                   "its resolution")
         h = _height_grid(ctx, p, min(n, 9) if ctx.checking else n)  # check mode: a tiny one
     h, erosion = _erode(ctx, p, h, size)
     verts, normals, faces = terrain.heightfield_mesh(h, size)
@@ -905,6 +916,8 @@ def build_cloud(ctx: GenContext) -> Built:
                             f"{ctx.options.max_cells:,}", p.item("resolution").span
                             if p.item("resolution") else ctx.decl.name_span,
                             hint="lower its resolution, or raise the limit with --max-cells N")
+    ctx.budget(CLOUD_BYTES_PER_CELL * cells, p.item("resolution").span
+               if p.item("resolution") else None, "its resolution")
     shape = _cloud_shape(size, 4) if ctx.checking else shape      # check mode: a tiny one
     seed = _noise_seed(ctx.rng)
     axes = [(np.arange(k) + 0.5) / k for k in shape]

@@ -269,6 +269,7 @@ class Scene:
     stats: tuple[dict, ...] = ()         # per-generator statistics for `procc stats`
     warnings: tuple[Any, ...] = ()       # ProcWarnings found while building (results that may be wrong)
     max_triangles: int = 20_000_000      # the triangle limit of meshed output (--max-triangles)
+    max_memory: int | None = 4096        # MiB a backend may allocate (--max-memory); None: none
 
 
 # ---------------------------------------------------------------------------------------------

@@ -21,7 +21,7 @@ from procc.compiler.generators import LazyTable
 from procc.compiler.props import Props
 from procc.compiler.scope import ChainResolver, DeclInstance
 from procc.dsl import ast
-from procc.errors import SourceSpan
+from procc.errors import SourceSpan, check_memory
 from procc.settings import Options, decl_rng, derive_rng
 
 if TYPE_CHECKING:
@@ -93,6 +93,15 @@ class GenContext:
         """A new generator in the state ``rng`` started in (its `seed N` included)."""
         member = self.props.int("seed") if self.props.has("seed") else None
         return decl_rng(self.ev.options.seed, self.inst.ref.qualified, member)
+
+    def budget(self, nbytes: float, span: SourceSpan | None = None, lower: str | None = None,
+               what: str | None = None) -> None:
+        """Refuse, before allocating, work estimated at ``nbytes`` bytes when that passes the
+        ``--max-memory`` limit: "terrain 't' would need about N MiB, more than the limit of
+        M MiB" at ``span`` (the declaration's name when None), with "lower ``lower``" as the
+        hint.  Runs in check mode too, so `procc check` refuses what a build would."""
+        check_memory(nbytes, what or f"{self.decl.kind} '{self.decl.name}'",
+                     self.ev.options.max_memory, span or self.decl.name_span, lower)
 
     @property
     def checking(self) -> bool:

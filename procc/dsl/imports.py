@@ -2,7 +2,9 @@
 
 Search order for ``import "name"``: the importing file's folder, each ``-L DIR``, the folders of
 ``PROCC_PATH`` (``:``-separated), then the built-in stdlib.  A name without ``.proc`` also tries
-``name.proc``.  Cycles and chains deeper than ``MAX_DEPTH`` are errors.
+``name.proc``.  Cycles and chains deeper than ``MAX_DEPTH`` are errors.  A sandboxed program
+(``sandbox_root``, see procc/sandbox.py) searches only the importing file's folder and the stdlib,
+and refuses a name that leads outside its root before looking at the file.
 """
 
 from __future__ import annotations
@@ -12,6 +14,7 @@ from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
 
+from procc import sandbox
 from procc.dsl import ast
 from procc.dsl.transform import parse_module
 from procc.errors import ProcImportError
@@ -45,36 +48,52 @@ class Program:
     sources: dict[str, str] = field(default_factory=dict)
     # (importing path, import statement index) -> resolved path
     links: dict[tuple[str, int], str] = field(default_factory=dict)
+    # the folder a sandboxed program may read (procc/sandbox.py); None: not sandboxed
+    sandbox_root: str | None = None
 
 
-def _candidates(spec: str, importer: str, search: list[str]) -> list[str]:
+def _candidates(spec: str, importer: str, search: list[str],
+                sandbox_root: str | None = None) -> list[str]:
     names = [spec] if spec.endswith(".proc") else [spec + ".proc", spec]
     dirs: list[str] = []
     if not importer.startswith(STDLIB_PREFIX) and not importer.startswith("<"):
         dirs.append(str(Path(importer).resolve().parent))
     elif importer == "<string>":          # a scene given as text imports from the current folder
-        dirs.append(os.getcwd())
-    dirs += search
-    dirs += [d for d in os.environ.get("PROCC_PATH", "").split(os.pathsep) if d]
+        dirs.append(os.getcwd() if sandbox_root is None else sandbox_root)
+    if sandbox_root is None:              # -L and PROCC_PATH are the operator's, not the scene's
+        dirs += search
+        dirs += [d for d in os.environ.get("PROCC_PATH", "").split(os.pathsep) if d]
     return [os.path.join(d, n) for d in dirs for n in names]
 
 
-def resolve(spec: str, importer: str, search: list[str], span: ast.SourceSpan) -> str:
+def resolve(spec: str, importer: str, search: list[str], span: ast.SourceSpan,
+            sandbox_root: str | None = None) -> str:
+    """The path of the module ``import "spec"`` in ``importer`` names (``<stdlib>/name.proc``
+    for a stdlib module).  In a sandbox a candidate outside ``sandbox_root`` is never looked
+    at, and a name whose only candidates are outside it is refused, found or not."""
     me = os.path.realpath(importer) if not importer.startswith("<") else None
     if "\0" in spec:
         raise ProcImportError("an import name cannot contain a NUL character", span)
-    for cand in _candidates(spec, importer, search):
+    refused: str | None = None
+    for cand in _candidates(spec, importer, search, sandbox_root):
+        if sandbox_root is not None and not sandbox.allowed(cand, sandbox_root):
+            refused = refused or cand
+            continue
         # a file never imports itself: examples/materials.proc can import "materials"
         if os.path.isfile(cand) and os.path.realpath(cand) != me:
             return os.path.normpath(cand)
     base = spec[:-5] if spec.endswith(".proc") else spec
     if read_stdlib(base) is not None:
         return STDLIB_PREFIX + base + ".proc"
+    if refused is not None:
+        sandbox.check(refused, sandbox_root, span, "import", written=spec)
     from procc.errors import did_you_mean
+    searched = ("the file's folder and the stdlib (--sandbox: -L and PROCC_PATH are not used)"
+                if sandbox_root is not None else
+                "the file's folder, -L folders, PROCC_PATH and the stdlib")
     raise ProcImportError(f"cannot find the module \"{spec}\"", span,
                           hint=did_you_mean(base, stdlib_names())
-                          or f"searched the file's folder, -L folders, PROCC_PATH and the stdlib "
-                             f"({', '.join(stdlib_names())})")
+                          or f"searched {searched} ({', '.join(stdlib_names())})")
 
 
 def read_source(path: str) -> str:
@@ -107,12 +126,17 @@ def _read_import(path: str, stmt: ast.Import) -> str:
 
 
 def load_program(path: str, text: str, search: list[str] | None = None,
-                 max_depth: int = MAX_DEPTH, **limits: int) -> Program:
+                 max_depth: int = MAX_DEPTH, sandbox_root: str | None = None,
+                 **limits: int) -> Program:
     """Parse ``text`` (the file at ``path``) and every module it imports, recursively; chains
     of imports deeper than ``max_depth`` are refused; ``limits`` (``max_nesting``,
-    ``max_source``) go to the parser for every file."""
+    ``max_source``) go to the parser for every file.  With ``sandbox_root`` (see
+    procc/sandbox.py: ``root_of(path)``) imports are confined to that folder and the stdlib,
+    ``search`` and ``PROCC_PATH`` are not used, and the program remembers the root for the
+    files evaluation reads."""
     search = [str(Path(d).resolve()) for d in (search or [])]
-    prog = Program(main=path)
+    root = None if sandbox_root is None else os.path.realpath(sandbox_root)
+    prog = Program(main=path, sandbox_root=root)
     prog.sources[path] = text
     _load(prog, path, text, search, [], max_depth, limits)
     return prog
@@ -137,7 +161,7 @@ def _load(prog: Program, path: str, text: str, search: list[str], chain: list[st
     prog.sources[path] = text
     here = [*chain, path]
     for i, stmt in enumerate(_imports(mod.statements)):
-        target = resolve(stmt.path, path, search, stmt.span)
+        target = resolve(stmt.path, path, search, stmt.span, prog.sandbox_root)
         canon = [_canon(p) for p in here]
         if _canon(target) in canon:
             start = canon.index(_canon(target))

@@ -204,7 +204,7 @@ def check_text(text: str, path: str, *, max_nesting: int = MAX_NESTING,
                                  "generator, or raise the limit with --max-nesting N")
 
 
-_QUIET = re.compile(r'"(?:\\.|[^"\\\n])*"|/\*.*?(?:\*/|\Z)|(?<!\S)//[^\n]*', re.S)
+_QUIET = re.compile(r'"[^"\\\n]*(?:\\.[^"\\\n]*)*"|/\*.*?(?:\*/|\Z)|(?<!\S)//[^\n]*', re.S)
 
 
 def _too_deep(text: str, max_nesting: int) -> int | None:
@@ -357,7 +357,7 @@ _SCANNED = {"unclosed '[': a vector is missing its closing ']'", _LABEL_UNMATCHE
             _LABEL_COMMENT}
 _FIRST_WORD = re.compile(r"[A-Za-z_][A-Za-z0-9_]*|\d+(?:\.\d+)?|\S")
 _CLOSE = {")": "(", "]": "[", "}": "{"}
-_STRING = re.compile(r'"(\\.|[^"\\\n])*"')
+_STRING = re.compile(r'"[^"\\\n]*(?:\\.[^"\\\n]*)*"')
 _WRONG_ARROW = re.compile(r"=>|:=|→|⇒|=|—>|–>")
 _RULES_OPENER = re.compile(r"\b(rules|interpret|decompose|homomorphism)\s*\Z")
 
@@ -499,8 +499,8 @@ def _keyword_hint(err: UnexpectedInput) -> str | None:
     return f"did you mean '{close[0]}'?" if close and close[0] != word else None
 
 
-_MARKS = re.compile(r'"(?:\\.|[^"\\\n])*"|(")|/\*.*?(?:\*/|\Z)|(?<!\S)//[^\n]*|([()\[\]{}])',
-                    re.S)
+_MARKS = re.compile(r'"[^"\\\n]*(?:\\.[^"\\\n]*)*"|(")|/\*.*?(?:\*/|\Z)|(?<!\S)//[^\n]*'
+                    r'|([()\[\]{}])', re.S)
 
 
 def _bracket_marks(text: str, end: int) -> Iterator[tuple[str, int]]:

@@ -51,6 +51,9 @@ RULES = [
     ("procc.errors", "procc", ("procc.errors",)),
     ("procc.settings", "procc", ("procc.settings", "procc.limits")),
     ("procc.meshing", "procc", ("procc.compiler", "procc.compiler.ir", "procc.errors")),
+    ("procc.sandbox", "procc", ("procc.sandbox", "procc.errors", "procc.settings", "procc.dsl",
+                                "procc.dsl.imports")),
+    ("procc.files", "procc", ("procc.files", "procc.errors")),
 ]
 
 

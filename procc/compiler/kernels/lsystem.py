@@ -31,6 +31,8 @@ from __future__ import annotations
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 
+import math
+
 import numpy as np
 
 __all__ = [
@@ -1154,6 +1156,60 @@ def _decompose(word: Word, plan: _Plan, rng: np.random.Generator, max_modules: i
             break
         word = new
     raise ValueError(f"decomposition did not terminate after {MAX_DECOMPOSE_ROUNDS} rounds")
+
+
+def expected_lengths(word: Word, grammar: Grammar, steps: int, *,
+                     stop_above: float = math.inf) -> np.ndarray | None:
+    """The expected word length after each of ``steps`` steps from ``word`` (index 0 is the
+    axiom's length), cheaply and before deriving anything; None when the growth cannot be
+    predicted (a guard, a context, or formals whose arity some module does not carry).
+
+    Deterministic productions give the exact lengths; stochastic ones the expectation (each
+    successor weighted by its probability).  Stops after the first length past ``stop_above``
+    (the returned array is then shorter than ``steps + 1``).
+    """
+    plan = _compile(grammar)
+    n_ids = plan.n_ids
+    prods = grammar.productions
+    arity: dict[int, set[int]] = {}
+    if len(word):
+        for i, k in zip(word.ids.tolist(), word.nparams.tolist()):
+            arity.setdefault(i, set()).add(k)
+    for prod in prods:
+        for sm in prod.successor:
+            arity.setdefault(sm.id, set()).add(len(sm.args))
+    growth = np.eye(n_ids)
+    for pred, group in plan.groups:
+        rows = [prods[k] for k in group]
+        if any(r.guard is not None or r.left is not None or r.right is not None for r in rows):
+            return None
+        if any(r.formals and arity.get(pred, {len(r.formals)}) != {len(r.formals)}
+               for r in rows):
+            return None
+        row = np.zeros(n_ids)
+        if rows[0].prob is None:                    # the first applies to every instance
+            for sm in rows[0].successor:
+                row[sm.id] += 1.0
+        else:
+            weights = [r.prob or 0.0 for r in rows if r.prob is not None]
+            total = float(sum(weights))
+            if total <= 0.0:
+                continue                            # no choice: copied unchanged
+            for r in rows:
+                if r.prob is not None:
+                    for sm in r.successor:
+                        row[sm.id] += r.prob / total
+        growth[pred] = row
+    counts = np.bincount(word.ids, minlength=n_ids).astype(np.float64) if len(word) else \
+        np.zeros(n_ids)
+    out = [float(counts.sum())]
+    with np.errstate(over="ignore", invalid="ignore"):
+        for _ in range(int(steps)):
+            if out[-1] > stop_above:
+                break
+            counts = counts @ growth
+            out.append(float(counts.sum()))
+    return np.asarray(out)
 
 
 def derive(word: Word, grammar: Grammar, steps: int, rng: np.random.Generator, *,

@@ -14,6 +14,11 @@ time on the 2-core reference machine; as ratios against the baseline measured in
 <= 3.4x.  The first run of a new procc version builds the parser cache (~/.cache/procc) and
 Python's byte code; both are warmed before timing.
 
+Measured on the reference machine, quiet (2026-12-22): baseline 0.114 s; eval 1 0.338 s
+(2.98x); check of tree.proc 0.503 s (4.4x); --version 0.44 s.  Before the parser cache and the
+lazy generators: eval 1 2.4 s, check 2.5 s.  What is left of eval's time is mostly lark
+rebuilding its parse tables from the cache (0.18 s: 38,000 small deserialize calls).
+
     python benchmarks/bench_startup.py [--runs 7]
 """
 

@@ -14,7 +14,7 @@ from typing import Any, Callable, Iterator, Sequence
 
 import numpy as np
 
-from procc import api, files, formats, progress, sandbox
+from procc import files, formats, progress, sandbox
 from procc.settings import Options
 from procc.errors import ProcError, SourceSpan, format_error, out_of_memory
 from procc.limits import LIMITS
@@ -309,6 +309,7 @@ def run(command: str | None, args: argparse.Namespace, sources: dict[str, str]) 
     if command is None:
         return cmd_compile(args, opts, sources)
     if command == "check":
+        from procc import api
         diags = api.diagnose(args.file, opts)
         for d in api.capped(diags):
             print(format_error(d, {**_sources_of(d, args), **sources}), file=sys.stderr)
@@ -323,6 +324,7 @@ def run(command: str | None, args: argparse.Namespace, sources: dict[str, str]) 
 
 
 def _build(args: argparse.Namespace, opts: Options, sources: dict[str, str]) -> Any:
+    from procc import api
     """The scene; its warnings printed (``-Werror``: an error, exit 1, nothing written)."""
     with progress.stage(f"build {args.file}"):
         scene = api.build(args.file, opts)
@@ -340,6 +342,7 @@ def cmd_compile(args: argparse.Namespace, opts: Options, sources: dict[str, str]
         if formats.extension(out) not in formats.FORMATS:
             raise ProcError(f"cannot tell the output format of {out!r}",
                             hint=f"use one of: {formats.listing(', ')}")
+    from procc import api
     scene = _build(args, opts, sources)
     povs = [o for o in args.outputs if o.lower().endswith(".pov")]
     # Files first, stills last: a still renders from the .pov this run wrote, never a stale one.

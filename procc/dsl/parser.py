@@ -62,14 +62,18 @@ _LARK_OPTIONS = dict(parser="lalr", lexer="contextual", propagate_positions=True
                      start=["start", "word", "lecture_word"], maybe_placeholders=True)
 
 
-def _cache_key() -> str:
+# one expression only (`procc eval`, `-D name=value`): tables a tenth of the language's
+_EXPR_OPTIONS = dict(_LARK_OPTIONS, start=["expr"])
+
+
+def _cache_key(options: dict[str, object]) -> str:
     """The hash of everything the parser tables depend on."""
-    key = "\0".join([grammar_text(), repr(sorted(_LARK_OPTIONS.items())), lark.__version__,
+    key = "\0".join([grammar_text(), repr(sorted(options.items())), lark.__version__,
                      repr(sys.version_info[:2]), _RulesNewlines.__qualname__])
     return hashlib.sha256(key.encode()).hexdigest()
 
 
-def _cache_file() -> str | None:
+def _cache_file(options: dict[str, object]) -> str | None:
     """Where the built parser is kept between runs: a per-user file named by the cache key, or
     None when the folder cannot be made or written."""
     base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
@@ -80,29 +84,29 @@ def _cache_file() -> str | None:
         return None
     if not os.access(folder, os.W_OK | os.X_OK):
         return None
-    return os.path.join(folder, f"grammar-{_cache_key()[:24]}.lark")
+    return os.path.join(folder, f"grammar-{_cache_key(options)[:24]}.lark")
 
 
-def _load_cached(path: str) -> Lark | None:
+def _load_cached(path: str, options: dict[str, object]) -> Lark | None:
     """The parser saved at ``path`` if it is ours and for this exact grammar, else None."""
     try:
         with open(path, "rb") as f:
             if os.fstat(f.fileno()).st_uid != os.getuid():
                 return None
-            if f.readline().rstrip(b"\n") != _cache_key().encode():
+            if f.readline().rstrip(b"\n") != _cache_key(options).encode():
                 return None
             return Lark.load(f)
     except Exception:  # a missing, truncated or foreign file only means building afresh
         return None
 
 
-def _save_cached(parser: Lark, path: str) -> None:
+def _save_cached(parser: Lark, path: str, options: dict[str, object]) -> None:
     """Write the parser to ``path`` atomically (a temporary file, then a rename); silent on
     failure."""
     tmp = f"{path}.{os.getpid()}.tmp"
     try:
         with open(tmp, "wb") as f:
-            f.write(_cache_key().encode() + b"\n")
+            f.write(_cache_key(options).encode() + b"\n")
             parser.save(f)
         os.replace(tmp, path)
     except Exception:
@@ -110,17 +114,37 @@ def _save_cached(parser: Lark, path: str) -> None:
             os.remove(tmp)
 
 
+def _cached_parser(options: dict[str, object]) -> Lark:
+    path = _cache_file(options)
+    parser = _load_cached(path, options) if path is not None else None
+    if parser is None:
+        parser = Lark(grammar_text(), postlex=_RulesNewlines(), **options)
+        if path is not None:
+            _save_cached(parser, path, options)
+    return parser
+
+
 @functools.lru_cache(maxsize=1)
 def get_parser() -> Lark:
     """The LALR parser with positions for the whole language and for L-system words, loaded
     from the per-user cache when it is there (building the tables takes about a second)."""
-    path = _cache_file()
-    parser = _load_cached(path) if path is not None else None
-    if parser is None:
-        parser = Lark(grammar_text(), postlex=_RulesNewlines(), **_LARK_OPTIONS)
-        if path is not None:
-            _save_cached(parser, path)
-    return parser
+    return _cached_parser(_LARK_OPTIONS)
+
+
+@functools.lru_cache(maxsize=1)
+def get_expression_parser() -> Lark:
+    """A parser of one expression only, also cached: loading it takes a tenth of the whole
+    language's time, which is most of `procc eval`'s start-up."""
+    return _cached_parser(_EXPR_OPTIONS)
+
+
+def parse_expression_tree(text: str) -> Tree | None:
+    """The tree of one expression, or None when the expression-only parser refuses it (the
+    whole-language parser then says why, with its messages)."""
+    try:
+        return get_expression_parser().parse(text, on_error=_keyword_as_name)
+    except (UnexpectedInput, ValueError):
+        return None
 
 
 def _keyword_as_name(err: UnexpectedInput) -> bool:

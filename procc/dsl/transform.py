@@ -506,8 +506,29 @@ def parse_module(text: str, path: str, *, max_nesting: int = P.MAX_NESTING,
                   text)
 
 
+def _fast_expression(text: str, path: str) -> ast.Expr | None:
+    """``text`` parsed by the expression-only parser, or None: then the whole-language path
+    parses it again and reports its errors as it always has."""
+    if "\n" in text or not text.strip():
+        return None
+    P.check_text(text, path)
+    tree = P.parse_expression_tree(text)
+    if tree is None:
+        return None
+    try:
+        out = _ToAst(path).transform(tree)
+    except VisitError as err:
+        if isinstance(err.orig_exc, ProcError):
+            raise err.orig_exc from None
+        return None
+    return out if isinstance(out, ast.Expr) else None
+
+
 def parse_expression(text: str, path: str = "<expr>") -> ast.Expr:
     """Parse one expression (for `procc eval` and `-D name=value`); spans point into ``text``."""
+    fast = _fast_expression(text, path)
+    if fast is not None:
+        return fast
     prefix = "let __expr__ = "
     try:
         mod = parse_module(f"{prefix}{text}\n", path)

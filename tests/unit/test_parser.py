@@ -227,3 +227,17 @@ def test_error_in_an_lsystem_word_is_located_in_the_file() -> None:
         parse_module(text, "t.proc")
     assert info.value.message.startswith("in this L-system word")
     assert info.value.span.line == 4 and info.value.span.column >= 10
+
+
+@pytest.mark.parametrize("text", ["1", "-2^2", "1 + 2 * sin(3)", "[1, 2, 3] * 2", "rand(1, 2)",
+                                  "fbm(perlin, 0.5, 0.25, octaves: 3)", "1 +- 0.5",
+                                  "x > 1 ? [1, 0, 0] : [0, 0, 1]", "angle + 1"])
+def test_the_expression_parser_reads_expressions_as_the_language_does(text: str) -> None:
+    """`procc eval` and -D use a parser of expressions only (fast to load); what it reads
+    must be exactly what the whole-language parser reads, spans included."""
+    from procc.dsl import transform
+    fast = transform._fast_expression(text, "<e>")
+    prefix = "let __expr__ = "
+    whole = transform.parse_module(f"{prefix}{text}\n", "<e>").statements[0].value
+    assert fast is not None
+    assert fast == transform._shift_expr(whole, 1, -len(prefix) + 1)

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import contextlib
 import os
+import re
 import shutil
 import signal
 import stat
@@ -109,6 +110,37 @@ class _Staged:
     keep: bool           # installed on commit (False: scratch, removed with the staging)
 
 
+_PRIVATE = re.compile(r"^\.procc-(\d+)-\w+$")
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except OSError:          # alive, but another user's
+        return True
+    return True
+
+
+def sweep_stale(folder: str) -> list[str]:
+    """Remove the private staging folders in ``folder`` that a killed run left behind (a
+    SIGKILL leaves no chance to clean up): those named by a process that is gone.  Returns
+    what was removed."""
+    removed = []
+    try:
+        names = os.listdir(folder)
+    except OSError:
+        return removed
+    for name in names:
+        m = _PRIVATE.match(name)
+        if m and int(m.group(1)) != os.getpid() and not _alive(int(m.group(1))):
+            path = os.path.join(folder, name)
+            shutil.rmtree(path, ignore_errors=True)
+            removed.append(path)
+    return removed
+
+
 class Staging:
     """Outputs written together: every one is installed, or none is.
 
@@ -170,7 +202,8 @@ class Staging:
             probe = os.path.dirname(probe)
         os.makedirs(folder, exist_ok=True)
         self._made += [m for m in reversed(missing) if m not in self._made]
-        private = tempfile.mkdtemp(prefix=".procc-", dir=folder)
+        sweep_stale(folder)
+        private = tempfile.mkdtemp(prefix=f".procc-{os.getpid()}-", dir=folder)
         self._private[folder] = private
         return private
 

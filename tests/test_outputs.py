@@ -242,3 +242,20 @@ def test_staging_a_file_never_written_is_an_internal_error(tmp_path: Path) -> No
 
 if sys.platform != "linux":  # pragma: no cover
     pytestmark = pytest.mark.skip(reason="signals and /proc are Linux's")
+
+
+def test_a_killed_runs_staging_folder_is_swept_by_the_next_run(proc_file: ProcFile,
+                                                               tmp_path: Path) -> None:
+    """SIGKILL leaves no chance to clean up: the next run into that folder removes private
+    folders named by a process that is gone, and leaves those of live processes alone."""
+    gone = subprocess.Popen([sys.executable, "-c", "pass"])
+    gone.wait()
+    stale = tmp_path / f".procc-{gone.pid}-abc123"
+    stale.mkdir()
+    (stale / "x.pov-state").write_bytes(b"\0" * 1000)
+    live = tmp_path / f".procc-{os.getpid()}-def456"
+    live.mkdir()
+    src = proc_file("place sphere(1)\n")
+    done = run_procc(str(src), "-o", str(tmp_path / "out.pov"), "-q")
+    assert done.returncode == 0, done.stderr
+    assert not stale.exists() and live.is_dir()

@@ -9,8 +9,9 @@ Measured, each as the median of ``--runs`` fresh processes:
 * ``procc --version``: asks POV-Ray and OpenSCAD for their versions.
 
 Targets (issue 11): ``eval 1`` at most 0.3 s and ``check`` of tree.proc at most 0.5 s of wall
-time on the 2-core reference machine, whose quiet baseline is about 0.11 s; as ratios against
-the baseline measured in the same run: ``eval`` <= 2.7x, ``check`` <= 4.5x.  The first run of a new procc version builds the parser cache (~/.cache/procc) and
+time on the 2-core reference machine, whose quiet baseline is about 0.10 s; as ratios against
+the baseline measured in the same run: ``eval`` <= 3.0x, ``check`` <= 5.0x.  Measured quiet
+(2026-12-22): baseline 0.097 s, eval 1 0.222 s (2.3x), check 0.453 s (4.7x).  The first run of a new procc version builds the parser cache (~/.cache/procc) and
 Python's byte code; both are warmed before timing.
 
 Before the parser cache and the lazy generators: eval 1 2.4 s, check 2.5 s.  ``eval`` and
@@ -30,7 +31,7 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
-TARGETS = {"eval 1": 2.7, "check examples/tree.proc": 4.5}
+TARGETS = {"eval 1": 3.0, "check examples/tree.proc": 5.0}
 
 
 def wall(cmd: list[str], runs: int) -> float:

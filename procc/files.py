@@ -145,7 +145,7 @@ class Staging:
     """Outputs written together: every one is installed, or none is.
 
     ``path(target)`` gives the temporary path to write ``target`` to: ``NAME`` inside a
-    private folder ``.procc-XXXXXX/`` of the target's folder, so the files of one folder keep
+    private folder ``.procc-<pid>-<random>/`` of the target's folder, so the files of one folder keep
     their final names side by side while the run works on them (POV-Ray reads a scene's image
     maps and density files from the scene's folder).  ``commit()`` gives the files their modes,
     then renames them into place in the order they were staged (stage a file's assets before

@@ -16,6 +16,9 @@ from procc.errors import BackendError
 from procc.files import Staging, put
 from conftest import PYTHON, ROOT, ProcFile, needs_povray, run_procc
 
+#: The tests that look processes up in /proc or rely on prctl(PR_SET_PDEATHSIG).
+linux_only = pytest.mark.skipif(sys.platform != "linux", reason="uses /proc and prctl")
+
 CAMPFIRE = str(ROOT / "examples" / "campfire.proc")
 
 # An IFS of many points: quick to build, seconds to emit as a .pov (tens of MB).
@@ -156,6 +159,7 @@ def test_max_seconds_large_enough_changes_nothing(proc_file: ProcFile, tmp_path:
     assert done.returncode == 0 and (tmp_path / "out.pov").read_text().startswith("// Gen")
 
 
+@linux_only
 @needs_povray
 @pytest.mark.parametrize("how", ["SIGKILL", "SIGTERM", "max-seconds"])
 def test_the_renderer_dies_with_procc(proc_file: ProcFile, tmp_path: Path, how: str) -> None:
@@ -179,6 +183,7 @@ def test_the_renderer_dies_with_procc(proc_file: ProcFile, tmp_path: Path, how: 
     assert _names(tmp_path) == ["r.png", "scene.proc"]
 
 
+@linux_only
 @pytest.mark.parametrize("children", [False, True])
 def test_a_silent_tool_is_stopped_when_procc_is_killed(tmp_path: Path, children: bool) -> None:
     """A tool that writes nothing never gets SIGPIPE: POV-Ray (one process) dies by
@@ -238,10 +243,6 @@ def test_staging_a_file_never_written_is_an_internal_error(tmp_path: Path) -> No
         with pytest.raises(BackendError, match="never written"):
             st.commit()
     assert _names(tmp_path) == []
-
-
-if sys.platform != "linux":  # pragma: no cover
-    pytestmark = pytest.mark.skip(reason="signals and /proc are Linux's")
 
 
 def test_a_killed_runs_staging_folder_is_swept_by_the_next_run(proc_file: ProcFile,

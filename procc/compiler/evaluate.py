@@ -182,17 +182,24 @@ class Evaluator:
             if isinstance(s, ast.Place):
                 yield self.shape_item(s.item, resolver, (*at, names[id(s.item)]))
             elif isinstance(s, ast.Repeat):
-                outermost = self.predict_repeats(s, resolver)
-                try:
-                    for bound in self.loop(s.vars, s.where, resolver, s.span,
-                                           (*at, names[id(s)])):
-                        yield from self.statements(s.body, ChainResolver(bound, resolver),
-                                                   (*at, iteration_name(bound)), names)
-                finally:
-                    self._predicted = self._predicted and not outermost
+                for inner, here in self._iterations(s, resolver, at, names):
+                    yield from self.statements(s.body, inner, here, names)
             elif isinstance(s, (ast.Decl, ast.Param)) and resolver is not self.main:
                 raise EvalError("declarations belong at the top level, not inside repeat",
                                 s.span)
+
+    def _iterations(self, node: ast.Repeat | ast.ShapeRepeat, resolver: Any,
+                    at: tuple[str, ...], names: dict[int, str]
+                    ) -> Iterator[tuple[ChainResolver, tuple[str, ...]]]:
+        """The iterations of a repeat statement or CSG repeat, each as the resolver of its body
+        and its structural name; the outermost repeat predicts the nested total first."""
+        outermost = self.predict_repeats(node, resolver)
+        try:
+            for bound in self.loop(node.vars, node.where, resolver, node.span,
+                                   (*at, names[id(node)])):
+                yield ChainResolver(bound, resolver), (*at, iteration_name(bound))
+        finally:
+            self._predicted = self._predicted and not outermost
 
     def loop(self, vars: tuple[ast.LoopVar, ...], where: ast.Expr | None, resolver: Any,
              span: SourceSpan, at: tuple[str, ...] | None = None) -> Iterator[dict[str, Value]]:
@@ -312,14 +319,8 @@ class Evaluator:
         names = block_names(items) if names is None else names
         for it in items:
             if isinstance(it, ast.ShapeRepeat):
-                outermost = self.predict_repeats(it, resolver)
-                try:
-                    for bound in self.loop(it.vars, it.where, resolver, it.span,
-                                           (*at, names[id(it)])):
-                        yield from self.csg_children(it.children, ChainResolver(bound, resolver),
-                                                     (*at, iteration_name(bound)), names)
-                finally:
-                    self._predicted = self._predicted and not outermost
+                for inner, here in self._iterations(it, resolver, at, names):
+                    yield from self.csg_children(it.children, inner, here, names)
             else:
                 yield self.shape_item(it, resolver, (*at, names[id(it)]))
 

@@ -36,9 +36,12 @@ place fern
 """
 
 # A still that takes POV-Ray many seconds at this size.
+# Glass spheres at 3000 x 2000: a render of well over a minute, on an idle machine too, so the
+# --max-seconds deadline always falls while POV-Ray runs.
 SLOW_RENDER = """\
+material glass { color [1, 1, 1]  transmit 0.9  ior 1.5  reflection 0.3 }
 scene { camera { at [0, 2, -8] look_at [0, 1, 0] } size 3000 x 2000 quality 9 }
-repeat i in 0..40 { place sphere(0.5) at [i * 0.1 - 2, 1 + i * 0.01, i * 0.05] }
+repeat i in 0..40 { place sphere(0.5) at [i * 0.1 - 2, 1 + i * 0.01, i * 0.05] material glass }
 """
 
 

@@ -6,7 +6,7 @@ The inline baseline is computed exactly from the emitted text, not written: ever
 declared body> <transform> }``, so its size is the file size plus, per instance, the length of
 that body minus the length of the identifier (a variant's own internal instancing, e.g. its
 leaves, is kept as it is).  The ground is a 513 x 513 terrain when a terrain generator is
-installed (procc/compiler/gen_terrain.py), else flat; the script says which.
+installed (procc/compiler/generators/terrain.py), else flat; the script says which.
 
 Usage: python benchmarks/bench_ecosystem_scene.py [--quick] [--seed N] [--keep DIR]
   --quick   about 1 000 plants and a 160 x 120 render instead of 10 000 plants at 640 x 480

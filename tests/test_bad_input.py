@@ -93,6 +93,31 @@ def test_absurd_sizes(tmp_path: Path, text: str, message: str) -> None:
     assert message in _fails_cleanly(tmp_path, _write(tmp_path, text.encode()))
 
 
+@pytest.mark.parametrize("text, message", [
+    ("cloth c { grid 10 x 10  substeps on }\nplace c\n",
+     "bad.proc:1:34: error: 'substeps' must be a whole number, got on"),
+    ("lsystem t {\n  axiom F\n  iterations off\n}\nplace t\n",
+     "bad.proc:3:14: error: 'iterations' must be a whole number, got off"),
+])
+def test_a_switch_is_not_a_count(tmp_path: Path, text: str, message: str) -> None:
+    assert message in _fails_cleanly(tmp_path, _write(tmp_path, text.encode()))
+
+
+def test_declared_defaults_apply(tmp_path: Path) -> None:
+    """A property the block leaves out takes the default its kind declares: an L-system
+    without `angle` turns by 90 degrees and steps 1, so F+F ends at (-1, 1, 0)."""
+    ends = {}
+    for extra in ("", "\n  angle 45"):
+        (tmp_path / "d.proc").write_text(f"lsystem t {{\n  axiom F+F{extra}\n}}\nplace t\n")
+        done = run_procc("dump", "d.proc", "--stage", "segments", cwd=tmp_path, timeout=TIMEOUT)
+        assert done.returncode == 0, done.stderr
+        last = done.stdout.strip().splitlines()[-1].split()
+        ends[extra] = [round(float(v), 6) for v in last[3:6]]
+    assert ends[""] == [-1.0, 1.0, 0.0]
+    h = round(0.5 ** 0.5, 6)
+    assert ends["\n  angle 45"] == [-h, round(1 + h, 6), 0.0]
+
+
 def test_missing_file(tmp_path: Path) -> None:
     err = _fails_cleanly(tmp_path, "nowhere.proc")
     assert err == "procc: error: no such file: nowhere.proc\n"

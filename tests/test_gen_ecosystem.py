@@ -16,7 +16,7 @@ import pytest
 import procc
 from procc.compiler import ir
 from procc.compiler.plugin import GENERATORS, Built
-from procc.compiler.gen_ecosystem import (LEAN_LIGHT, MAX_TILT, SCALE_CLAMP, plant_transforms,
+from procc.compiler.generators.ecosystem import (LEAN_LIGHT, MAX_TILT, SCALE_CLAMP, plant_transforms,
                                           terrain_from_built)
 from procc.compiler.kernels import ecosystem as K
 from procc.compiler.kernels.terrain import export_png16
@@ -505,7 +505,7 @@ def test_on_an_object_without_a_sampler_is_an_error(tmp_path: Path) -> None:
     assert err.value.span is not None and err.value.span.line == 4
 
 
-@pytest.mark.skipif(not (ROOT / "procc" / "compiler" / "gen_terrain.py").exists(),
+@pytest.mark.skipif(not (ROOT / "procc" / "compiler" / "generators" / "terrain.py").exists(),
                     reason="no terrain generator yet")
 def test_on_a_real_terrain(tmp_path: Path) -> None:
     """Plants stand on the terrain's surface, and only where it is no steeper than preferred."""

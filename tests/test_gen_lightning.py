@@ -12,7 +12,7 @@ import pytest
 
 import procc
 from procc.compiler import ir
-from procc.compiler.gen_lightning import displaced_polylines
+from procc.compiler.generators.lightning import displaced_polylines
 from procc.errors import EvalError, LimitExceeded, ProcErrors
 
 BOLT = """lightning bolt {

@@ -309,7 +309,7 @@ def test_stdlib_landscapes(tmp_path: Path, name: str) -> None:
 
 
 def test_midpoint1d_samples_one_curve() -> None:
-    from procc.compiler.gen_terrain import midpoint_profile
+    from procc.compiler.generators.terrain import midpoint_profile
     from procc.compiler.kernels import terrain as T
     curve = midpoint_profile(7, 6, 0.6)
     kernel = T.midpoint_displacement_1d(6, 0.6, np.random.default_rng(7))
@@ -330,7 +330,7 @@ def test_midpoint1d_samples_one_curve() -> None:
 
 
 def test_midpoint1d_increments_scale_with_the_hurst_exponent() -> None:
-    from procc.compiler.gen_terrain import midpoint_profile
+    from procc.compiler.generators.terrain import midpoint_profile
     # roughness r = 2^-H per level: Var[h(x + d) - h(x)] ~ d^(2H)
     lags = 2 ** np.arange(7)
     for hurst in (0.3, 0.5, 0.8):
@@ -384,7 +384,7 @@ def test_triangle_subdivision_is_the_heightfield_mesh() -> None:
 
 
 def test_triangle_heights_displace_midpoints_by_the_roughness() -> None:
-    from procc.compiler.gen_terrain import triangle_heights
+    from procc.compiler.generators.terrain import triangle_heights
     # level 1: the centre is the midpoint of the anti-diagonal from (x=1, z=0) to (x=0, z=1),
     # moved by N(0, r^2); the edge midpoints likewise between their corners
     r = 0.6

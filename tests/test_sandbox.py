@@ -302,7 +302,7 @@ def test_load_program_confines_imports(site: Path) -> None:
 
 
 def test_density_image_reads_the_programs_root(site: Path) -> None:
-    """gen_ecosystem finds the root through the program itself, whatever api.load does."""
+    """The ecosystem generator finds the root through the program itself, whatever api.load does."""
     from procc.api import _options, parse_limits
     from procc.compiler.evaluate import evaluate
     Path("main.proc").write_text(ECO.format(density='image("../outside/map.png")'))

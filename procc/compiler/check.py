@@ -5,26 +5,12 @@ from __future__ import annotations
 from typing import Iterator
 
 from procc.compiler.expr import BUILTINS, CONSTANTS, EXTERNAL_FUNCS, SYMBOL_FUNCS, did_you_mean
-from procc.compiler.schema import DECLS, SCENE, SYMBOLIC, Schema
+from procc.compiler.schema import SCENE_BLOCK, BlockInfo, Schema, block
 from procc.compiler.scope import ModuleScope
 from procc.dsl import ast
 from procc.errors import CheckError, ProcError, warn
 
 _DECL_HINT = {"place", "param", "let", "import", "scene", "repeat"}
-
-# Names a property binds while it is evaluated: (block, property) -> names.  An ecosystem
-# species' model arguments see the representative's radius, age and vigor; density maps see x, z.
-_RUNTIME: dict[tuple[str, str], frozenset[str]] = {
-    ("species", "model"): frozenset({"radius", "age", "vigor"}),
-    ("species", "density"): frozenset({"x", "z"}),
-    ("ecosystem", "density"): frozenset({"x", "z"}),
-    ("species", "image"): frozenset({"x", "z"}),       # `density image("m.png") * x` (see
-    ("ecosystem", "image"): frozenset({"x", "z"}),     # gen_ecosystem.image_calls)
-    ("terrain", "height"): frozenset({"x", "z"}),
-    ("cloud", "density"): frozenset({"x", "y", "z"}),
-    ("cloth", "color"): frozenset({"u", "v"}),      # per-vertex cloth colours
-}
-
 
 def check_module(scope: ModuleScope) -> list[ProcError]:
     """Every problem found in one module, in source order."""
@@ -50,13 +36,14 @@ class _Checker:
         if isinstance(s, ast.Param):
             self.expr(s.value, bound)
         elif isinstance(s, ast.SceneStmt):
-            self.block(s.body, SCENE, "scene", bound)
+            self.block(s.body, SCENE_BLOCK.schema, "scene", bound, SCENE_BLOCK)
         elif isinstance(s, ast.Decl):
             names = bound | {f.name for f in s.formals or ()}
             for f in s.formals or ():
                 if f.default is not None:
                     self.expr(f.default, names)
-            self.block(s.body, DECLS[s.kind], s.kind, names | self._defines(s.body))
+            info = block(s.kind)
+            self.block(s.body, info.schema, s.kind, names | self._defines(s.body), info)
             if s.kind == "lsystem":
                 self.errors.extend(check_brackets(s))
         elif isinstance(s, ast.Place):
@@ -102,21 +89,23 @@ class _Checker:
                 self.expr(m.value, bound)
 
     # -- blocks --
-    def block(self, block: ast.Block, schema: Schema, where: str, bound: frozenset[str]) -> None:
+    def block(self, block: ast.Block, schema: Schema, where: str, bound: frozenset[str],
+              info: BlockInfo) -> None:
         for e in block.entries:
             if isinstance(e, ast.Item):
-                self.item(e, schema, where, bound)
+                self.item(e, schema, where, bound, info)
             elif isinstance(e, ast.DefineItem):
                 for _, ex, _ in e.bindings:
                     self.expr(ex, bound)
             elif isinstance(e, ast.EntryRepeat):
                 self._loop(e.vars, e.where, bound)
-                self.block(e.block, schema, where, bound | {v.name for v in e.vars})
+                self.block(e.block, schema, where, bound | {v.name for v in e.vars}, info)
             elif isinstance(e, ast.RulesBlock):
                 for p in e.productions:
                     self.production(p, bound)
 
-    def item(self, it: ast.Item, schema: Schema, where: str, bound: frozenset[str]) -> None:
+    def item(self, it: ast.Item, schema: Schema, where: str, bound: frozenset[str],
+             info: BlockInfo) -> None:
         if it.key is None:
             if not schema and where in ("material", "by_height"):
                 return
@@ -139,25 +128,26 @@ class _Checker:
                      did_you_mean(it.key, sorted(schema)) or
                      f"properties here: {', '.join(sorted(schema)[:14])}")
             return
-        bound = bound | _RUNTIME.get((where, it.key), frozenset())
+        bound = bound | info.runtime.get((where, it.key), frozenset())
+        symbolic = it.key in info.symbolic
         for i, a in enumerate(it.args):
-            if i > 0 and it.key not in SYMBOLIC and self._stray_property(
+            if i > 0 and not symbolic and self._stray_property(
                     a.value, schema, where, bound, followed=i + 1 < len(it.args)):
                 continue
-            if i == 0 and it.key in SYMBOLIC and isinstance(a.value, (ast.Name, ast.Call)):
+            if i == 0 and symbolic and isinstance(a.value, (ast.Name, ast.Call)):
                 if isinstance(a.value, ast.Call):
                     for x in a.value.args:
                         self.expr(x, bound)
                     for _, x in a.value.kwargs:
                         self.expr(x, bound)
                 continue
-            if it.key in SYMBOLIC and isinstance(a.value, ast.Name):
+            if symbolic and isinstance(a.value, ast.Name):
                 continue
             self.expr(a.value, bound)
         sub = schema.get(it.key)
         if it.block is not None and sub is not None:
             self.block(it.block, sub, it.key if sub or it.key != "material" else "by_height",
-                       bound)
+                       bound, info)
 
     def _stray_property(self, v: ast.Expr, schema: Schema, where: str,
                         bound: frozenset[str], followed: bool = False) -> bool:
@@ -330,7 +320,7 @@ def _empty_pop(decl: ast.Decl, blocks: list[ast.RulesBlock]
                ) -> tuple[ast.WModule, ast.Production | None, int] | None:
     """The ']' that pops an empty stack in the derived word, its production (None for the
     axiom) and the iteration count, when the rules decide it whatever the random choices."""
-    from procc.compiler.gen_lsystem import Modules
+    from procc.compiler.generators.lsystem import Modules
     entries = decl.body.entries
     axiom = next((e.word for e in entries if isinstance(e, ast.ChunkItem) and e.key == "axiom"),
                  None)

@@ -1,10 +1,12 @@
 """The plug-in API of the evaluator: what a generator module uses to register itself and
 what its builder sees.
 
-A generator module registers a builder with ``@generator("kind")``; the evaluator calls it with
-a :class:`GenContext` once per distinct set of arguments and gets a :class:`Built` back.
+A generator module declares each kind it builds (``declare(...)``, compiler/generators/) and
+registers its builder with ``@generator("kind")``; the evaluator calls the builder with a
+:class:`GenContext` once per distinct set of arguments and gets a :class:`Built` back.  The
+context's ``props`` reads the declaration's block with the kind's declared defaults.
 Shape functions (``heightfield(...)`` in a place) register in ``SHAPE_FUNCS``.  The tables are
-lazy (see compiler/generators.py): a lookup imports the module that registers the name.
+lazy (see compiler/generators/__init__.py): a lookup imports the module that registers the name.
 """
 
 from __future__ import annotations
@@ -17,8 +19,9 @@ import numpy as np
 
 from procc.compiler import ir
 from procc.compiler.expr import Value
-from procc.compiler.generators import LazyTable
+from procc.compiler.generators import KINDS, LazyTable
 from procc.compiler.props import Props
+from procc.compiler.schema import SYMBOLIC
 from procc.compiler.scope import ChainResolver, DeclInstance
 from procc.dsl import ast
 from procc.errors import SourceSpan, check_memory
@@ -42,6 +45,10 @@ GENERATORS: dict[str, Builder] = LazyTable("kinds")     # filled by the gen_* mo
 
 
 def generator(kind: str) -> Callable[[Builder], Builder]:
+    """Register the builder of ``kind`` (a kind its module has declared)."""
+    if not dict.__contains__(KINDS, kind):
+        raise ValueError(f"generator '{kind}' is not declared: declare it first (declare(...))")
+
     def deco(fn: Builder) -> Builder:
         GENERATORS[kind] = fn
         return fn
@@ -57,6 +64,11 @@ class GenContext:
     resolver: ChainResolver
     rng: np.random.Generator
     props: Props
+
+    def __post_init__(self) -> None:
+        kind = KINDS[self.decl.kind]
+        self.props.symbolic = SYMBOLIC | kind.symbolic
+        self.props.defaults = kind.defaults
 
     @property
     def decl(self) -> ast.Decl:

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from typing import Any, Iterable
+from typing import Any, Iterable, Mapping
 
 import numpy as np
 
@@ -14,15 +14,30 @@ from procc.errors import EvalError, SourceSpan
 
 
 class Props:
-    """The properties of one block, evaluated on demand in ``resolver`` with ``rng``."""
+    """The properties of one block, evaluated on demand in ``resolver`` with ``rng``.
+
+    ``symbolic``: the properties whose first value is an option word (the block's declaration
+    says which: compiler/schema.py); ``defaults``: the declared default of each property, used
+    by the typed getters when the block does not set it and the caller gives no default."""
 
     def __init__(self, block: ast.Block | None, resolver: Resolver, rng: np.random.Generator,
-                 span: SourceSpan | None = None) -> None:
+                 span: SourceSpan | None = None, symbolic: frozenset[str] = SYMBOLIC,
+                 defaults: Mapping[str, Any] | None = None) -> None:
         self.block = block
         self.resolver = resolver
         self.rng = rng
         self.span = span or (block.span if block is not None else None)
         self.entries = list(block.entries) if block is not None else []
+        self.symbolic = symbolic
+        self.defaults: Mapping[str, Any] = defaults or {}
+
+    def sub(self, block: ast.Block | None, span: SourceSpan | None = None) -> Props:
+        """The properties of a ``{ }`` sub-block (``emitter { … }``): same resolver, stream and
+        option words; its defaults are the reader's."""
+        return Props(block, self.resolver, self.rng, span, self.symbolic)
+
+    def _default(self, key: str, given: Any) -> Any:
+        return self.defaults.get(key) if given is None else given
 
     # -- raw access --
     def items(self, key: str) -> list[ast.Item]:
@@ -48,7 +63,7 @@ class Props:
         return fn(Ctx(env=env or {}, n=n, rng=self.rng))
 
     def args(self, item: ast.Item, symbolic: bool | None = None) -> list[Value]:
-        sym = item.key in SYMBOLIC if symbolic is None else symbolic
+        sym = item.key in self.symbolic if symbolic is None else symbolic
         out = []
         for i, a in enumerate(item.args):
             out.append(self.value(a.value, symbols_ok=sym and i == 0 or
@@ -61,17 +76,22 @@ class Props:
             return None
         if not it.args:
             raise EvalError(f"'{key}' needs a value", it.span)
-        sym = key in SYMBOLIC if symbolic is None else symbolic
+        sym = key in self.symbolic if symbolic is None else symbolic
         return self.value(it.args[0].value, symbols_ok=sym), it
 
     # -- typed getters --
+    def _required(self, key: str, given: Any) -> Any:
+        """``given``, else the declared default, else the error for a missing property."""
+        value = self._default(key, given)
+        if value is None:
+            raise EvalError(f"missing '{key}'", self.span)
+        return value
+
     def num(self, key: str, default: float | None = None, lo: float | None = None,
             hi: float | None = None, lo_open: bool = False) -> float:
         got = self.first(key)
         if got is None:
-            if default is None:
-                raise EvalError(f"missing '{key}'", self.span)
-            return default
+            return self._required(key, default)
         v, it = got
         return check_range(as_float(v, it.args[0].value.span, key), it.args[0].value.span, key,
                            lo, hi, lo_open)
@@ -80,11 +100,11 @@ class Props:
             hi: int | None = None) -> int:
         got = self.first(key)
         if got is None:
-            if default is None:
-                raise EvalError(f"missing '{key}'", self.span)
-            return default
+            return self._required(key, default)
         v, it = got
         span = it.args[0].value.span
+        if isinstance(v, (bool, np.bool_)):      # `substeps on`: a switch is not a count
+            raise EvalError(f"'{key}' must be a whole number, got {'on' if v else 'off'}", span)
         f = as_float(v, span, key)
         if f != round(f):
             raise EvalError(f"'{key}' must be a whole number, got {f:g}", span)
@@ -93,9 +113,7 @@ class Props:
     def vec(self, key: str, default: Iterable[float] | None = None, size: int = 3) -> np.ndarray:
         got = self.first(key)
         if got is None:
-            if default is None:
-                raise EvalError(f"missing '{key}'", self.span)
-            return np.asarray(list(default), dtype=float)
+            return np.asarray(list(self._required(key, default)), dtype=float)
         v, it = got
         return as_vec(v, it.args[0].value.span, key, size)
 
@@ -103,10 +121,10 @@ class Props:
         v = self.vec(key, default, 3)
         return (float(v[0]), float(v[1]), float(v[2]))
 
-    def boolean(self, key: str, default: bool) -> bool:
+    def boolean(self, key: str, default: bool | None = None) -> bool:
         it = self.item(key)
         if it is None:
-            return default
+            return bool(self._required(key, default))
         if not it.args:
             return True
         v = self.value(it.args[0].value)
@@ -119,19 +137,15 @@ class Props:
     def sym(self, key: str, default: str | None, choices: Iterable[str]) -> str:
         got = self.first(key, symbolic=True)
         if got is None:
-            if default is None:
-                raise EvalError(f"missing '{key}'", self.span)
-            return default
+            return str(self._required(key, default))
         v, it = got
         return as_choice(v, it.args[0].value.span, key, list(choices))
 
-    def dims(self, key: str, default: tuple[int, int] | None) -> tuple[int, int]:
+    def dims(self, key: str, default: tuple[int, int] | None = None) -> tuple[int, int]:
         """``key W x H`` or ``key N`` (square)."""
         it = self.item(key)
         if it is None:
-            if default is None:
-                raise EvalError(f"missing '{key}'", self.span)
-            return default
+            return tuple(self._required(key, default))  # type: ignore[return-value]
         vals = [as_float(self.value(a.value), a.value.span, key) for a in it.args]
         if len(vals) == 1:
             vals = vals * 2

@@ -43,16 +43,16 @@ def _imported_after(code: str) -> set[str]:
 
 def test_a_plant_scene_imports_only_the_lsystem_generator() -> None:
     mods = _imported_after("import procc\nprocc.check('examples/tree.proc')")
-    gens = {m.rsplit(".", 1)[-1] for m in mods if m.startswith("procc.compiler.gen_")}
-    assert gens == {"gen_lsystem"}
+    gens = {m.rsplit(".", 1)[-1] for m in mods if m.startswith("procc.compiler.generators.")}
+    assert gens == {"lsystem"}
     assert "scipy.sparse" not in mods
 
 
 def test_an_expression_imports_no_generator_until_it_needs_one() -> None:
     plain = _imported_after("from procc.cli import main\nmain(['eval', '1 + 2'])")
-    assert not [m for m in plain if m.startswith("procc.compiler.gen_")]
+    assert not [m for m in plain if m.startswith("procc.compiler.generators.")]
     noise = _imported_after("from procc.cli import main\nmain(['eval', 'perlin(0.5, 0.25, 0.125)'])")
-    assert "procc.compiler.gen_terrain" in noise
+    assert "procc.compiler.generators.terrain" in noise
 
 
 def test_the_formats_table_lists_the_mesh_backends_formats() -> None:

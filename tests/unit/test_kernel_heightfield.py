@@ -204,7 +204,7 @@ def test_points_outside_the_grid_use_the_border_height() -> None:
 
 
 def test_from_sampler_samples_like_the_terrain_sampler() -> None:
-    from procc.compiler.gen_terrain import TerrainSampler
+    from procc.compiler.generators.terrain import TerrainSampler
 
     rng = np.random.default_rng(8)
     h = rng.uniform(0.0, 3.0, (9, 9))

@@ -6,8 +6,10 @@ turn a bad parameter into a ``ValueError`` with a message the compiler shows at 
 
 from __future__ import annotations
 
+import importlib
 import math
 from enum import Enum
+from types import ModuleType
 from typing import Any, Sequence, Union
 
 import numpy as np
@@ -18,6 +20,25 @@ IntArray = NDArray[np.int64]
 BoolArray = NDArray[np.bool_]
 ComplexArray = NDArray[np.complex128]
 Vec3 = Union[Sequence[float], FloatArray]
+
+
+class LazyModule(ModuleType):
+    """A module imported on its first attribute access: ``sp = LazyModule("scipy.sparse")``.
+
+    SciPy takes about a quarter of a second to import; the kernels that need it name it this
+    way so that importing a kernel (as `procc check` does for every generator) costs nothing
+    until a simulation or a mesh actually calls into SciPy."""
+
+    def __init__(self, name: str) -> None:
+        super().__init__(name)
+        self._module: ModuleType | None = None
+
+    def __getattr__(self, attr: str) -> Any:
+        if attr.startswith("__"):
+            raise AttributeError(attr)
+        if self._module is None:
+            self._module = importlib.import_module(self.__name__)
+        return getattr(self._module, attr)
 
 
 def points3(name: str, value: object, *, check_finite: bool = True) -> FloatArray:

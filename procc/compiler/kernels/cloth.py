@@ -25,18 +25,19 @@ from typing import Union
 
 import numpy as np
 import numpy.typing as npt
-import scipy.sparse as sp
-import scipy.sparse.linalg as spla
-from scipy.ndimage import maximum_filter
-from scipy.sparse.csgraph import connected_components
-from scipy.spatial import cKDTree
 
-from procc.compiler.kernels.arrays import FloatArray, IntArray, nonneg, positive, unit3, vec3
+from procc.compiler.kernels.arrays import FloatArray, IntArray, LazyModule, nonneg, positive, unit3, vec3
 from procc.compiler.kernels.collide import matching
 from procc.compiler.kernels.forces import spring_blocks
 from procc.compiler.kernels.heightfield import HeightfieldCollider
 from procc.compiler.kernels.integrate import solve_spd
 from procc.compiler.kernels.neighbours import neighbour_pairs
+
+sp = LazyModule("scipy.sparse")
+spla = LazyModule("scipy.sparse.linalg")
+csgraph = LazyModule("scipy.sparse.csgraph")
+spatial = LazyModule("scipy.spatial")
+ndimage = LazyModule("scipy.ndimage")
 
 _TINY = 1e-300
 _DIRECT_LIMIT = 20_000  # constraint count up to which the stretch projection uses a direct solve
@@ -568,7 +569,7 @@ def dedupe_vertices(
     nonneg("weld tolerance", tol)
     if nv == 0:
         return verts.copy(), tri
-    tree = cKDTree(verts)
+    tree = spatial.cKDTree(verts)
     n_pairs = (int(tree.count_neighbors(tree, float(tol))) - nv) // 2
     if n_pairs > max_pairs:
         raise ValueError(
@@ -577,7 +578,7 @@ def dedupe_vertices(
         )
     close = tree.query_pairs(float(tol), output_type="ndarray").astype(np.int64).reshape(-1, 2)
     graph = sp.coo_matrix((np.ones(close.shape[0]), (close[:, 0], close[:, 1])), shape=(nv, nv))
-    n_comp, label = connected_components(graph, directed=False)
+    n_comp, label = csgraph.connected_components(graph, directed=False)
     first = np.full(n_comp, nv, dtype=np.int64)
     np.minimum.at(first, label, np.arange(nv))
     order = np.argsort(first)
@@ -953,7 +954,7 @@ class ClothModel:
             s = self.springs
             edge = float(s.rest[s.structural].max()) if np.any(s.structural) else 0.0
             reach = (2 * math.ceil(edge / dz) + 1, 2 * math.ceil(edge / dx) + 1)
-            self._bump_maps[key] = (maximum_filter(bump, size=reach, mode="nearest")
+            self._bump_maps[key] = (ndimage.maximum_filter(bump, size=reach, mode="nearest")
                                     * edge**2 / 4.0, dx, dz)
         grid, dx, dz = self._bump_maps[key]
         nz, nx = grid.shape

@@ -31,9 +31,11 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.spatial import cKDTree
 
 from procc.compiler.kernels.arrays import BoolArray, FloatArray, IntArray
+from procc.compiler.kernels.arrays import LazyModule
+
+spatial = LazyModule("scipy.spatial")
 
 #: A vectorised field over the ground plane: ``f(x (N,), z (N,)) -> (N,)`` (or a scalar).
 FieldFn = Callable[[FloatArray, FloatArray], ArrayLike]
@@ -395,7 +397,7 @@ def _terrain_fit(
 
 
 def _group_pairs(
-    trees: list[cKDTree],
+    trees: list["spatial.cKDTree"],
     groups: list[IntArray],
     a: int,
     b: int,
@@ -477,7 +479,7 @@ def _pairs_within(
     _, starts = np.unique(level[order], return_index=True)
     groups = np.split(order, starts[1:])
     pts = np.column_stack([x, z])
-    trees = [cKDTree(pts[g]) for g in groups]
+    trees = [spatial.cKDTree(pts[g]) for g in groups]
     top = [float(reach[g].max()) for g in groups]
     found: list[tuple[IntArray, IntArray, FloatArray]] = []
     total = 0
@@ -962,7 +964,7 @@ def poisson_disk(
     max_pairs = min(per_round * (per_round - 1) // 2, 32 * per_round + 8192)
     kept: list[FloatArray] = []
     n_kept, rate, rounds = 0, 1.0, 0
-    tree = cKDTree(old) if old.shape[0] else None
+    tree = spatial.cKDTree(old) if old.shape[0] else None
     while n_kept < n and darts_left > 0 and rounds < int(max_rounds):
         rounds += 1
         need = n - n_kept
@@ -985,7 +987,7 @@ def poisson_disk(
             kept.append(new)
             n_kept += new.shape[0]
             pts = np.concatenate([old] + kept)
-            tree = cKDTree(pts)
+            tree = spatial.cKDTree(pts)
     if not kept:
         return np.zeros((0, 2))
     return np.concatenate(kept)

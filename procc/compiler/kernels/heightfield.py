@@ -3,7 +3,7 @@
 The surface is ``y = center.y + h(x, z)`` with ``h`` the bilinear interpolation of a regular grid
 of heights (row = z, column = x) spanning ``center.x ± size_x / 2`` and ``center.z ± size_z / 2``,
 continued outside that rectangle at the border height (clamped), exactly like
-:class:`procc.compiler.gen_terrain.TerrainSampler`.  Free space is above the surface.  The
+:class:`procc.compiler.generators.terrain.TerrainSampler`.  Free space is above the surface.  The
 collider follows the ``Collider`` protocol of :mod:`procc.compiler.kernels.collide`, so it is
 used through :func:`procc.compiler.kernels.collide.resolve_collisions` like a plane or a sphere.
 """

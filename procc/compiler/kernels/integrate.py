@@ -16,11 +16,13 @@ from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 import numpy.typing as npt
-import scipy.sparse as sp
-import scipy.sparse.linalg as spla
 
 from procc.compiler.kernels.arrays import (FloatArray, IntArray, choice, finite, nonneg,
                                            particle_state, positive)
+from procc.compiler.kernels.arrays import LazyModule
+
+sp = LazyModule("scipy.sparse")
+spla = LazyModule("scipy.sparse.linalg")
 
 Accel = Callable[[float, FloatArray, FloatArray], FloatArray]
 """``accel(t, x, v) -> a`` with x, v, a all ``(N, 3)``."""

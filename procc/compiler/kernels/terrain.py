@@ -19,10 +19,12 @@ from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.spatial import ConvexHull
 
 from procc.compiler.kernels import noise as _noise
 from procc.compiler.kernels.arrays import FloatArray, IntArray
+from procc.compiler.kernels.arrays import LazyModule
+
+spatial = LazyModule("scipy.spatial")
 
 __all__ = [
     "HydraulicResult",
@@ -427,7 +429,7 @@ def _subdivide_mesh(
 
 def _outward_hull(points: FloatArray) -> IntArray:
     """Triangles of the convex hull of points around the origin, wound outwards."""
-    tri = ConvexHull(points).simplices.astype(np.int64)
+    tri = spatial.ConvexHull(points).simplices.astype(np.int64)
     n = np.cross(points[tri[:, 1]] - points[tri[:, 0]], points[tri[:, 2]] - points[tri[:, 0]])
     inward = np.einsum("ij,ij->i", n, points[tri].mean(axis=1)) < 0.0
     tri[inward] = tri[inward][:, [0, 2, 1]]

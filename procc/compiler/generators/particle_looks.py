@@ -15,15 +15,17 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, Sequence
 
 import numpy as np
-from scipy import ndimage
 
 from procc.compiler import ir
 from procc.compiler.plugin import GenContext
+from procc.compiler.kernels.arrays import LazyModule
 from procc.compiler.kernels.particles import SimResult
 from procc.errors import EvalError, LimitExceeded, SourceSpan
 
+ndimage = LazyModule("scipy.ndimage")
+
 if TYPE_CHECKING:
-    from procc.compiler.gen_particles import KindSpec
+    from procc.compiler.generators.particles import KindSpec
 
 MAX_GRID = 256                  # cells along the longest side of a media / blobs grid
 

@@ -33,11 +33,12 @@ from typing import Any
 
 import numpy as np
 
+from procc.compiler.generators import declare
 from procc.compiler import ir
 from procc.compiler.evaluate import Evaluator, make_primitive, transform_of
 from procc.compiler.plugin import SHAPE_FUNCS, Built, GenContext, generator
 from procc.compiler.expr import CallValue, Symbol, Value, describe
-from procc.compiler.gen_terrain import quantise
+from procc.compiler.generators.terrain import quantise
 from procc.compiler.kernels import escape
 from procc.compiler.kernels import ifs
 from procc.compiler.kernels import terrain
@@ -46,6 +47,19 @@ from procc.compiler.scope import ChainResolver, DeclInstance, DeclRef, eval_in
 from procc.dsl import ast
 from procc.errors import (EvalError, LimitExceeded, SourceSpan, check_memory, did_you_mean,
                           warn)
+
+
+IFS = declare("ifs", {
+    "base": None, "depth": None, "maps": None, "maps2d": None, "maps3d": None, "points": None,
+    "method": None, "point_radius": None, "seed": None, "material": None, "levels": None,
+    "width": None,
+}, blocks={"maps": {k: None for k in ("scale", "translate", "rotate", "matrix", "p", "at")}},
+   symbolic={"base", "method", "material"})
+
+ESCAPE = declare("escape", {
+    "kind": None, "center": None, "width": 3.0, "iterations": None, "resolution": (640, 480),
+    "palette": None, "smooth": True, "c": None, "power": None, "seed": None, "material": None,
+}, symbolic={"kind", "palette", "material"})
 
 _TRANSFORM_KEYS = ("scale", "rotate", "translate", "at", "matrix")
 _BASE_SYMBOLS = ("segment", "triangle", "tetrahedron", "point")
@@ -150,7 +164,7 @@ def _rows_block(p: Props, block: ast.Block, size: int, key: str
     rows: list[np.ndarray] = []
     probs: list[float | None] = []
     spans: list[SourceSpan] = []
-    for it in Props(block, p.resolver, p.rng).bare():
+    for it in p.sub(block).bare():
         for a in it.args:
             v = p.value(a.value)
             if isinstance(v, np.ndarray) and a.sep != "p":
@@ -663,14 +677,14 @@ def build_escape(ctx: GenContext) -> Built:
         return _julia3d(ctx, p)
     julia = kind == "julia"
     center = p.vec("center", (0.0, 0.0) if julia else (-0.75, 0.0), size=2)
-    width = p.num("width", 3.0, lo=0.0, lo_open=True)
+    width = p.num("width", lo=0.0, lo_open=True)
     iters = p.int("iterations", 256, lo=1, hi=10_000_000)
-    w, h = p.dims("resolution", (640, 480))
+    w, h = p.dims("resolution")
     _escape_limits(ctx, p, w, h, iters)
     power = p.int("power", 3 if kind == "multibrot" else 2, lo=2, hi=16)
     if ctx.checking:                   # check mode: a tiny image (a texture, a relief's source)
         w, h, iters = min(w, 4), min(h, 4), min(iters, 8)
-    smooth = p.boolean("smooth", True)
+    smooth = p.boolean("smooth")
     palette, cycles = _palette(p)
     c = complex(*p.vec("c", (0.353, 0.288), size=2)) if julia else None
     if julia:
@@ -783,7 +797,7 @@ def heightfield_shape(ev: Evaluator, call: ast.Call, resolver: Any) -> ir.Placed
             raise EvalError(f"heightfield() resolution must be 2..4097, got {n}",
                             kw["resolution"][1])
     step = min(max(1, math.ceil(max(wid, hgt) / n)), max(1, min(wid, hgt) // 2))
-    from procc.compiler.gen_terrain import TERRAIN_BYTES_PER_VERTEX
+    from procc.compiler.generators.terrain import TERRAIN_BYTES_PER_VERTEX
     check_memory(TERRAIN_BYTES_PER_VERTEX * (-(-wid // step)) * (-(-hgt // step)),
                  f"heightfield of '{src.ref.decl.name}'", ev.options.max_memory,
                  kw["resolution"][1] if "resolution" in kw else call.span, "its resolution")

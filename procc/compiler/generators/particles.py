@@ -5,8 +5,8 @@ per-particle ``velocity`` / ``speed`` / ``lifetime`` / ``mass`` expressions eval
 spawned batch with ``n`` = the batch size; sub-emitters ``spawn on death N { … }``), forces and
 colliders: a :class:`procc.compiler.kernels.particles.ParticleSystem`, run by the kernel's
 :class:`~procc.compiler.kernels.particles.Simulation` (whose failures are located here).  Its
-state at ``duration`` is drawn by :mod:`procc.compiler.particle_looks`.  The block reading
-shared with cloth (:mod:`procc.compiler.gen_cloth`) lives here too.
+state at ``duration`` is drawn by :mod:`procc.compiler.generators.particle_looks`.  The block reading
+shared with cloth (:mod:`procc.compiler.generators.cloth`) lives here too.
 """
 
 from __future__ import annotations
@@ -20,24 +20,43 @@ from typing import Any, Callable, cast
 import numpy as np
 
 from procc import progress
+from procc.compiler.generators import Schema, declare
 from procc.compiler import ir
 from procc.compiler.evaluate import make_primitive
 from procc.compiler.plugin import Built, GenContext, Unbuilt, generator
 from procc.compiler.expr import (EXTERNAL_FUNCS, CallValue, Compiled, Ctx, ExprCompiler, Symbol,
                                  Value, describe, did_you_mean)
-from procc.compiler.gen_terrain import TerrainSampler
+from procc.compiler.generators.terrain import TerrainSampler
 from procc.compiler.kernels import forces
 from procc.compiler.kernels import particles
 from procc.compiler.kernels.collide import PlaneCollider, SphereCollider
 from procc.compiler.kernels.heightfield import HeightfieldCollider
 from procc.compiler.kernels.integrate import Integrator
 from procc.compiler.kernels.particles import Colliders, SimResult
-from procc.compiler.particle_looks import (RENDER, RENDER_DEFAULTS, ColourBy, RenderSpec,
+from procc.compiler.generators.particle_looks import (RENDER, RENDER_DEFAULTS, ColourBy, RenderSpec,
                                            check_render, draw)
 from procc.compiler.props import Props, as_choice, as_float, as_vec
 from procc.compiler.scope import DeclInstance, DeclRef
 from procc.dsl import ast
 from procc.errors import EvalError, LimitExceeded, SourceSpan
+
+
+# `force drag 0.02` and `material water` reach the checker as `force` + `drag 0.02` and
+# `material` + `water` (both words are property keywords); the reader joins them again.
+FORCE_WORDS = {"force": None, "collide": None, "integrator": None, "dt": None, "duration": None,
+               "seed": None, "material": None, "scale": None, "drag": None, "water": None}
+EMITTER_BLOCK: Schema = {k: None for k in ("rate", "count", "lifetime", "velocity", "speed", "mass",
+                                           "size", "color", "inherit", "seed", "spawn")}
+EMITTER_BLOCK["spawn"] = EMITTER_BLOCK      # sub-emitters nest: spawn on death { … spawn … }
+COLLIDE_BLOCK: Schema = {"restitution": None, "friction": None, "kill": None, "radius": None}
+
+PARTICLES = declare("particles", {
+    **FORCE_WORDS, "integrator": "rk4", "render": None, "spawn": None, "emitter": None,
+    "speed": None, "radius": None, "damping": None, "pin": None, "color_by": None,
+    "height": None,
+}, blocks={"emitter": EMITTER_BLOCK, "collide": COLLIDE_BLOCK, "spawn": EMITTER_BLOCK},
+   symbolic={"force", "collide", "integrator", "material", "render", "spawn", "emitter", "pin",
+             "color_by"})
 
 # ---- the block's entries, with keyword-split properties joined again --------------------------
 
@@ -415,7 +434,7 @@ def _read_children(ctx: GenContext, p: Props, parent: int, kinds: list[KindSpec]
         if depth >= 8:
             raise EvalError("sub-emitters nest deeper than 8 generations", it.span)
         trigger, count = _spawn_args(p, it)
-        body = Props(it.block, p.resolver, p.rng, it.span)
+        body = p.sub(it.block, it.span)
         if body.has("count"):
             if count is not None:
                 raise EvalError("give the spawn count once: spawn on death 20 { … }",
@@ -446,7 +465,7 @@ def read_emitters(ctx: GenContext, p: Props, ents: list[Entry]) -> list[KindSpec
                             ent.span)
         shape_v = style_value(p, ent.args[0], _SHAPES)
         shape, params, cone = _emitter_shape(ctx, shape_v, ent.args[0].span)
-        body = Props(ent.block, p.resolver, p.rng, ent.span)
+        body = p.sub(ent.block, ent.span)
         k = _kind(body, f"emitter {shape}", sum(1 for x in kinds if x.generation == 0), 0,
                   ent.span, False)
         k.shape, k.params, k.cone = shape, params, cone
@@ -463,7 +482,7 @@ def read_emitters(ctx: GenContext, p: Props, ents: list[Entry]) -> list[KindSpec
                              "sphere_dir() * 2 }")
     emitter_ents = [e for e in ents if e.key == "emitter"]
     for r, ent in zip(roots, emitter_ents):
-        body = Props(ent.block, p.resolver, p.rng, ent.span)
+        body = p.sub(ent.block, ent.span)
         _read_children(ctx, body, r, kinds, body.items("spawn"), 1)
     top_spawn = [ast.Item(e.key, tuple(ast.Arg(a) for a in e.args), e.block, e.span)
                  for e in ents if e.key == "spawn"]
@@ -664,7 +683,7 @@ def read_colliders(ctx: GenContext, p: Props, ents: list[Entry], default_radius:
         if ent.key != "collide":
             continue
         name, b, span = collide_shape(p, ent)
-        body = Props(ent.block, p.resolver, p.rng, ent.span)
+        body = p.sub(ent.block, ent.span)
         e = body.num("restitution", 1.0, lo=0.0, hi=1.0)
         fr = body.num("friction", 0.0, lo=0.0)
         kill = body.boolean("kill", False)
@@ -857,7 +876,7 @@ def read_particles(ctx: GenContext) -> tuple[SimSpec, list[RenderSpec], ColourBy
     force_rng, _ = ctx.rng.spawn(2)
     force_list, force_spans = read_forces(p, ents, force_rng)
     colliders = read_colliders(ctx, p, ents, sphere_r)
-    integrator = Integrator(p.sym("integrator", "rk4", _INTEGRATORS))
+    integrator = Integrator(p.sym("integrator", None, _INTEGRATORS))
     steps, h, _ = read_steps(p, f"particles '{ctx.decl.name}'", 1.0 / 240.0, 1.0,
                          ctx.decl.name_span, ctx.options.max_steps)
     spec = SimSpec(kinds, force_list, colliders, integrator, steps, h, pins=_particle_pins(p, ents),

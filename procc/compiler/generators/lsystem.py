@@ -13,6 +13,7 @@ from typing import Any, Callable
 
 import numpy as np
 
+from procc.compiler.generators import declare
 from procc.compiler import ir
 from procc.compiler.plugin import Built, GenContext, generator
 from procc.compiler.expr import Ctx, ExprCompiler, Symbol, Value
@@ -23,6 +24,19 @@ from procc.compiler.scope import ChainResolver, DeclRef, eval_in
 from procc.dsl import ast
 from procc.errors import EvalError, LimitExceeded, SourceSpan, did_you_mean, warn
 from procc import progress
+
+
+LSYSTEM = declare("lsystem", {
+    "axiom": None, "iterations": 0, "angle": 90.0, "step": 1.0, "width": 0.1,
+    "width_decay": 0.7, "length_scale": 1.0, "tropism": None, "elasticity": 0.0,
+    "palette": None, "modules": None, "branches": None, "ignore": None, "consider": None,
+    "rules": None, "interpret": None, "decompose": None, "homomorphism": None, "define": None,
+    "seed": None, "material": None, "surface": None,
+}, blocks={"material": {}}, symbolic={"branches", "palette", "material", "modules"})
+
+SURFACE = declare("surface", {
+    "points": None, "material": None, "color": (0.2, 0.5, 0.12), "scale": 1.0, "shape": None,
+}, symbolic={"material", "shape"})
 
 _TURTLE_OPS = {
     "f": turtle.Op.MOVE, "+": turtle.Op.TURN_LEFT, "-": turtle.Op.TURN_RIGHT,
@@ -237,7 +251,7 @@ def read_spec(ctx: GenContext) -> LSpec:
     for d in p0.of_type(ast.DefineItem):
         for name, e, span in d.bindings:
             bindings[name] = eval_in(e, resolver, ctx.rng)
-    p = Props(decl.body, resolver, ctx.rng, decl.span)
+    p = Props(decl.body, resolver, ctx.rng, decl.span, ctx.props.symbolic, ctx.props.defaults)
     declared = []
     for it in p.items("modules"):
         for a in it.args:
@@ -287,14 +301,14 @@ def read_spec(ctx: GenContext) -> LSpec:
         if grammars["interpret"] else None
     decomp = lsystem.Grammar(alphabet, tuple(grammars["decompose"]), frozenset(ignore)) \
         if grammars["decompose"] else None
-    iterations = p.int("iterations", 0, lo=0, hi=10_000)
+    iterations = p.int("iterations", lo=0, hi=10_000)
     palette = _palette(p)
     surfaces = sorted({n[1:] for n in mods.names if n.startswith("~")})
     turtle_spec = _turtle_spec(p, mods, palette, surfaces)
     materials, default = _materials(ctx, p)
     return LSpec(decl.name, mods, lsystem.make_word(ids, params), grammar, interp, decomp,
                  iterations, turtle_spec, palette, materials, default, surfaces, decl.name_span,
-                 p.num("length_scale", 1.0, lo=0, lo_open=True), lecture)
+                 p.num("length_scale", lo=0, lo_open=True), lecture)
 
 
 def _palette(p: Props) -> np.ndarray:
@@ -323,7 +337,7 @@ def _turtle_spec(p: Props, mods: Modules, palette: np.ndarray, surfaces: list[st
             ops[i] = turtle.Op.SURFACE
             surf[i] = surfaces.index(name[1:])
     tropism = None
-    e = p.num("elasticity", 0.0)
+    e = p.num("elasticity")
     it = p.item("tropism")
     if it is not None:
         vals = p.args(it)
@@ -336,8 +350,8 @@ def _turtle_spec(p: Props, mods: Modules, palette: np.ndarray, surfaces: list[st
         warn(f"elasticity {e:g} bends nothing: there is no tropism direction",
              el.span if el else None, hint="add the direction, e.g. `tropism [0, -1, 0]`")
     return turtle.TurtleSpec(
-        ops=ops, surface_index=surf, angle=p.num("angle", 90.0), step=p.num("step", 1.0, lo=0),
-        width=p.num("width", 0.1, lo=0), width_decay=p.num("width_decay", 0.7, lo=0),
+        ops=ops, surface_index=surf, angle=p.num("angle"), step=p.num("step", lo=0),
+        width=p.num("width", lo=0), width_decay=p.num("width_decay", lo=0),
         length_scale=1.0, tropism=tropism, elasticity=e, n_colors=len(palette))
 
 
@@ -364,7 +378,7 @@ def _materials(ctx: GenContext, p: Props) -> tuple[dict[int, str], str | None]:
             v = p.value(it.args[0].value, symbols_ok=True)
             default = ctx.material(v, it.args[0].value.span)
         if it.block is not None:
-            pairs = [a for b in Props(it.block, p.resolver, p.rng).bare() for a in b.args]
+            pairs = [a for b in p.sub(it.block).bare() for a in b.args]
             if len(pairs) % 2:
                 raise EvalError("material { … } takes pairs: colour-index material", it.span)
             for k in range(0, len(pairs), 2):
@@ -663,14 +677,14 @@ def build_surface(ctx: GenContext) -> Built:
         raise EvalError("points takes at least three [x, y] or [x, y, z] points", it.span)
     if pts.shape[1] == 2:
         pts = np.column_stack([pts, np.zeros(len(pts))])
-    s = p.num("scale", 1.0, lo=0, lo_open=True)
+    s = p.num("scale", lo=0, lo_open=True)
     verts, faces = _fan([pts * s])
     mat = None
     m = p.first("material", symbolic=True)
     if m is not None:
         mat = ctx.material(m[0], m[1].args[0].value.span)
     else:
-        col = p.color("color", (0.2, 0.5, 0.12))
+        col = p.color("color")
         mat = f"{ctx.name}.color"
         ctx.ev.materials.setdefault(mat, ir.Material(mat, color=col, translucency=0.3,
                                                      specular=0.1))

@@ -36,6 +36,7 @@ from typing import Any, Callable
 
 import numpy as np
 
+from procc.compiler.generators import declare
 from procc.compiler import ir
 from procc.compiler.plugin import Built, GenContext, generator
 from procc.compiler.expr import (EXTERNAL_FUNCS, SYMBOL_FUNCS, Compiled, Ctx, ExprCompiler, Symbol,
@@ -46,6 +47,30 @@ from procc.compiler.kernels import terrain
 from procc.compiler.props import Props, as_float, as_vec
 from procc.dsl import ast
 from procc.errors import EvalError, LimitExceeded, SourceSpan
+
+
+TERRAIN = declare("terrain", {
+    "size": None, "resolution": 257, "height": None, "material": None, "seed": None,
+    "erosion": None, "water": None, "smooth": True, "export": False, "method": "grid",
+    "levels": 8, "roughness": 0.5,
+}, blocks={"material": {}, "erosion": {k: None for k in (
+    "kind", "iterations", "rate", "talus", "rain", "solubility", "evaporation", "capacity")}},
+   symbolic={"material", "erosion", "method", "kind"}, runtime={("terrain", "height"): {"x", "z"}})
+
+PLANET = declare("planet", {
+    "radius": 10.0, "faults": 1000, "amplitude": None, "subdivisions": 6, "seed": None,
+    "material": None, "water": None,
+}, symbolic={"material"})
+
+CLOUD = declare("cloud", {
+    "size": None, "density": None, "resolution": 64, "seed": None, "color": (1.0, 1.0, 1.0),
+    "material": None,
+}, symbolic={"material"}, runtime={("cloud", "density"): {"x", "y", "z"}})
+
+ROCK = declare("rock", {
+    "size": None, "roughness": 0.5, "depth": 4, "seed": None, "material": None,
+    "amplitude": 0.12, "smooth": True,
+}, symbolic={"material"})
 
 # ---- noise functions in expressions ------------------------------------------------------------
 
@@ -503,7 +528,7 @@ def read_bands(ctx: GenContext, p: Props, item: ast.Item | None
     if item is None or item.block is None:
         return (np.array([t for t, _ in _DEFAULT_BANDS]),
                 np.array([NAMED_COLORS[n] for _, n in _DEFAULT_BANDS]))
-    args = [a for b in Props(item.block, p.resolver, p.rng).bare() for a in b.args]
+    args = [a for b in p.sub(item.block).bare() for a in b.args]
     if not args or len(args) % 2:
         raise EvalError("by_height { … } takes pairs: a height from 0 to 1, then a material",
                         item.block.span)
@@ -614,7 +639,7 @@ def _erode(ctx: GenContext, p: Props, h: np.ndarray, size: np.ndarray) -> tuple[
     n = h.shape[0]
     cell = float(min(size[0], size[2])) / (n - 1)
     for it in p.items("erosion"):
-        ep = Props(it.block, p.resolver, ctx.rng, it.span)
+        ep = p.sub(it.block, it.span)
         _one_value_each(ep, _EROSION_WORDS, "erosion")
         kind = "thermal"
         k_it = ep.item("kind")
@@ -716,13 +741,13 @@ def _triangle_grid(ctx: GenContext, p: Props) -> tuple[np.ndarray, int]:
             raise EvalError(f"a terrain with method triangles makes its own heights, "
                             f"2^levels + 1 samples a side; it takes no '{word}'", it.key_span,
                             hint="use levels N and roughness r, or method grid")
-    levels = p.int("levels", 8, lo=1, hi=12)
+    levels = p.int("levels", lo=1, hi=12)
     lv_it = p.item("levels")
     _check_triangles(ctx, 2 * 4**levels, lv_it.span if lv_it else ctx.decl.name_span,
                      f"terrain '{ctx.decl.name}'")
     ctx.budget(TERRAIN_BYTES_PER_VERTEX * (2**levels + 1) ** 2,
                lv_it.span if lv_it else None, "its levels")
-    rough = p.num("roughness", 0.5, lo=0.0, lo_open=True)
+    rough = p.num("roughness", lo=0.0, lo_open=True)
     if rough >= 1.0:
         it = p.item("roughness")
         raise EvalError(f"roughness must be below 1, got {rough:g}",
@@ -736,7 +761,7 @@ def build_terrain(ctx: GenContext) -> Built:
     """A heightfield terrain: mesh2 with normals and by-height vertex colours, optional water."""
     p = ctx.props
     size = _positive_size(p, (100.0, 20.0, 100.0))
-    method = p.sym("method", "grid", ("grid", "triangles"))
+    method = p.sym("method", None, ("grid", "triangles"))
     if method == "triangles":
         h, levels = _triangle_grid(ctx, p)
         n = h.shape[0]
@@ -747,7 +772,7 @@ def build_terrain(ctx: GenContext) -> Built:
                 raise EvalError(f"'{word}' belongs to a terrain with method triangles",
                                 it.key_span, hint="add method triangles, or give the roughness "
                                 "in the height: diamond_square(roughness: r)")
-        n = p.int("resolution", 257, lo=2, hi=8193)
+        n = p.int("resolution", lo=2, hi=8193)
         res_it = p.item("resolution")
         _check_triangles(ctx, 2 * (n - 1) ** 2, res_it.span if res_it else ctx.decl.name_span,
                          f"terrain '{ctx.decl.name}'")
@@ -762,7 +787,7 @@ def build_terrain(ctx: GenContext) -> Built:
     mat_it = p.item("material")
     mat_val = p.value(mat_it.args[0].value, symbols_ok=True) if mat_it and mat_it.args else None
     by_height = mat_it is None or (isinstance(mat_val, Symbol) and mat_val.name == "by_height")
-    smooth = p.boolean("smooth", True)
+    smooth = p.boolean("smooth")
     if by_height:
         th, cols = read_bands(ctx, p, mat_it)
         colors = _terrain_colors(ctx, h, slope_deg, th, cols, _noise_seed(ctx.rng))
@@ -783,7 +808,7 @@ def build_terrain(ctx: GenContext) -> Built:
         box = ir.Box((float(size[0]), water_y - bottom, float(size[2])))
         parts.append(ir.Placed(box, ir.translate((0.0, (water_y + bottom) / 2, 0.0)),
                                material=water_material(ctx, p, water_it, ctx.name)))
-    if p.boolean("export", False):
+    if p.boolean("export"):
         ctx.ev.assets[ctx.new_asset("_height.png")] = terrain.export_png16(h)
     sampler = TerrainSampler(h * size[1], slope_deg, tuple(float(s) for s in size), water_y)
     stats: dict[str, Any] = {
@@ -823,14 +848,14 @@ def _planet_colors(t: np.ndarray, sea: float) -> np.ndarray:
 def build_planet(ctx: GenContext) -> Built:
     """A random-fault planet coloured by height (ocean, land, snow), with an optional sea."""
     p = ctx.props
-    radius = p.num("radius", 10.0, lo=0.0, lo_open=True)
-    faults = p.int("faults", 1000, lo=0, hi=1_000_000)
+    radius = p.num("radius", lo=0.0, lo_open=True)
+    faults = p.int("faults", lo=0, hi=1_000_000)
     amp = p.num("amplitude", 0.05 * radius, lo=0.0)
     if amp >= radius:
         it = p.item("amplitude")
         raise EvalError(f"amplitude {amp:g} must be smaller than the radius {radius:g}",
                         it.args[0].value.span if it else ctx.decl.name_span)
-    subdiv = p.int("subdivisions", 6, lo=0, hi=10)
+    subdiv = p.int("subdivisions", lo=0, hi=10)
     sub_it = p.item("subdivisions")
     _check_triangles(ctx, 20 * 4 ** subdiv, sub_it.span if sub_it else ctx.decl.name_span,
                      f"planet '{ctx.decl.name}'")
@@ -908,7 +933,7 @@ def build_cloud(ctx: GenContext) -> Built:
     """A cloud: a df3 density grid in a box, rendered by POV-Ray's scattering media."""
     p = ctx.props
     size = _positive_size(p, (20.0, 8.0, 20.0))
-    n = p.int("resolution", 64, lo=4, hi=512)
+    n = p.int("resolution", lo=4, hi=512)
     shape = _cloud_shape(size, n)
     cells = shape[0] * shape[1] * shape[2]
     if cells > ctx.options.max_cells:
@@ -933,7 +958,7 @@ def build_cloud(ctx: GenContext) -> Built:
     peak = float(d.max())
     if peak > 0:
         d = d / peak
-    color = np.array(p.color("color", (1.0, 1.0, 1.0)))
+    color = np.array(p.color("color"))
     if ((color < 0) | (color > 1)).any():
         raise EvalError("colour components must be between 0 and 1", p.item("color").span)
     # About four mean free paths across the cloud's smallest side at full density.
@@ -964,18 +989,18 @@ def build_rock(ctx: GenContext) -> Built:
             raise EvalError("size must be > 0", it.args[0].value.span)
     else:
         size = np.ones(3)
-    rough = p.num("roughness", 0.5, lo=0.0, hi=1.0, lo_open=True)
+    rough = p.num("roughness", lo=0.0, hi=1.0, lo_open=True)
     if rough >= 1.0:
         raise EvalError("roughness must be < 1", p.item("roughness").args[0].value.span)
-    depth = p.int("depth", 4, lo=0, hi=9)
+    depth = p.int("depth", lo=0, hi=9)
     d_it = p.item("depth")
     _check_triangles(ctx, 12 * 4 ** depth, d_it.span if d_it else ctx.decl.name_span,
                      f"rock '{ctx.decl.name}'")
-    amp = p.num("amplitude", 0.12, lo=0.0, hi=0.9)
+    amp = p.num("amplitude", lo=0.0, hi=0.9)
     verts, faces = terrain.rock(size, rough, min(depth, 1) if ctx.checking else depth, ctx.rng,
                                 amplitude=amp, max_faces=1 << 24)
     faces = faces.astype(np.int32)
-    normals = vertex_normals(verts, faces) if p.boolean("smooth", True) else None
+    normals = vertex_normals(verts, faces) if p.boolean("smooth") else None
     default = ir.Material(f"{ctx.name}.stone", color=(0.47, 0.44, 0.40), diffuse=0.8,
                           roughness=0.7, normal_bumps=0.3, normal_scale=float(size.max()) * 0.05)
     mat = _material_or(ctx, p, default)

@@ -24,6 +24,7 @@ from typing import Any, Callable, TypeGuard
 import numpy as np
 
 from procc import progress, sandbox
+from procc.compiler.generators import Schema, declare
 from procc.compiler import ir
 from procc.compiler.evaluate import PRIMITIVES, make_primitive
 from procc.compiler.plugin import GENERATORS, Built, GenContext, generator
@@ -39,6 +40,23 @@ from procc.errors import EvalError, LimitExceeded, SourceSpan
 MODEL_NAMES = frozenset({"radius", "age", "vigor"})
 #: Runtime names of a `density` expression (scene coordinates on the ground plane).
 FIELD_NAMES = frozenset({"x", "z"})
+
+
+# `image` only as in `density image("map.png")`: the word after an empty `density` (see
+# image_calls).
+SPECIES_BLOCK: Schema = {k: None for k in (
+    "model", "seedlings", "radius", "growth", "max_radius", "vigor", "shade_tolerance", "old_age",
+    "prefer_height", "prefer_slope", "density", "material", "seed_steps", "spacing", "image")}
+
+ECOSYSTEM = declare("ecosystem", {
+    "area": None, "species": None, "steps": 50, "representatives": 8, "seed": None, "lod": None,
+    "density": None, "image": None,
+}, blocks={"species": SPECIES_BLOCK},
+   symbolic={"area", "species", "image", "model", "material"},
+   runtime={("species", "model"): MODEL_NAMES, ("species", "density"): FIELD_NAMES,
+            ("ecosystem", "density"): FIELD_NAMES, ("species", "image"): FIELD_NAMES,
+            ("ecosystem", "image"): FIELD_NAMES})
+
 #: Parameters of a model that count its derivation steps; LOD lowers them.
 LOD_PARAMS = ("age", "n")
 MAX_TILT = 5.0                   # degrees a plant leans toward the light, at most
@@ -396,7 +414,7 @@ def _read_species(it: ast.Item, ctx: GenContext, formals: frozenset[str],
         raise EvalError("species takes a name and a block: species oak { model … }", it.span)
     name = first.parts[0]
     where = f"species '{name}'"
-    p = Props(_block(it.block, formals), ctx.resolver, ctx.rng, it.span)
+    p = Props(_block(it.block, formals), ctx.resolver, ctx.rng, it.span, ctx.props.symbolic)
     model = p.item("model")
     if model is None or not model.args:
         raise EvalError(f"{where} needs a model", first.span,
@@ -536,8 +554,9 @@ def read_ecosystem(ctx: GenContext, streams: _Streams) -> EcoDecl:
     """Read an ecosystem declaration into kernel structures."""
     decl = ctx.decl
     formals = frozenset(f.name for f in decl.formals or ())
-    p = Props(_block(decl.body, formals), ctx.resolver, ctx.rng, decl.span)
-    steps = p.int("steps", 50, lo=0, hi=100_000)
+    p = Props(_block(decl.body, formals), ctx.resolver, ctx.rng, decl.span,
+              ctx.props.symbolic, ctx.props.defaults)
+    steps = p.int("steps", lo=0, hi=100_000)
     area, terrain, ground = _area(ctx, p)
     eco_density = _density(p, streams, f"the density of '{decl.name}'", area)
     species: list[SpeciesDecl] = []
@@ -555,7 +574,7 @@ def read_ecosystem(ctx: GenContext, streams: _Streams) -> EcoDecl:
                              "radius 0.1 }")
     spec = ecosystem.EcosystemSpec(area=area, species=tuple(s.spec for s in species), steps=steps,
                                    terrain=terrain)
-    return EcoDecl(spec, tuple(species), p.int("representatives", 8, lo=1, hi=256), _lod(p),
+    return EcoDecl(spec, tuple(species), p.int("representatives", lo=1, hi=256), _lod(p),
                    ground)
 
 

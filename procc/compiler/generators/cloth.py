@@ -18,17 +18,30 @@ from typing import Any
 import numpy as np
 
 from procc import progress
+from procc.compiler.generators import declare
 from procc.compiler import ir
 from procc.compiler.plugin import Built, GenContext, generator
 from procc.compiler.expr import CallValue, did_you_mean
-from procc.compiler.gen_particles import (Entry, bbox, bind_call, collide_shape, entries,
-                                          force_values, num_arg, particle_ids, read_material,
-                                          read_steps, style_value, surface_mesh,
-                                          terrain_collider, vec_arg)
+from procc.compiler.generators.particles import (COLLIDE_BLOCK, FORCE_WORDS, Entry, bbox,
+                                                 bind_call, collide_shape, entries, force_values,
+                                                 num_arg, particle_ids, read_material, read_steps,
+                                                 style_value, surface_mesh, terrain_collider,
+                                                 vec_arg)
 from procc.compiler.kernels import cloth
 from procc.compiler.props import Props, as_vec
 from procc.dsl import ast
 from procc.errors import EvalError, LimitExceeded, SourceSpan, warn
+
+
+# `pin center` reaches the checker as `pin` + `center` (a property word) and is joined again.
+CLOTH = declare("cloth", {
+    **FORCE_WORDS, "integrator": "implicit", "grid": None, "shape": None, "spacing": 0.05,
+    "at": (0.0, 0.0, 0.0), "axes": None, "pin": None, "springs": None, "stretch_limit": None,
+    "mass": 0.01, "substeps": 1, "color": None, "center": None, "pressure": 0.0,
+}, blocks={"springs": {k: None for k in ("structural", "shear", "bend", "damping")},
+           "collide": COLLIDE_BLOCK},
+   symbolic={"force", "collide", "integrator", "material", "pin", "shape"},
+   runtime={("cloth", "color"): {"u", "v"}})        # per-vertex cloth colours
 
 
 # Peak bytes of a cloth simulation per vertex (measured: about 3,800 between 150 x 150 and
@@ -104,7 +117,7 @@ def _cloth_obstacles(ctx: GenContext, p: Props, ents: list[Entry]) -> tuple[Any,
         if ent.key != "collide":
             continue
         name, b, span = collide_shape(p, ent)
-        body = Props(ent.block, p.resolver, p.rng, ent.span)
+        body = p.sub(ent.block, ent.span)
         takes = "radius" if name == "self" else "friction"
         for bad in ("restitution", "kill", "radius", "friction"):
             if bad != takes and body.has(bad):
@@ -134,7 +147,7 @@ def _cloth_self(p: Props, ents: list[Entry], edge: float) -> float | None:
         if ent.key != "collide" or not ent.args or not (
                 isinstance(ent.args[0], ast.Name) and ent.args[0].dotted == "self"):
             continue
-        body = Props(ent.block, p.resolver, p.rng, ent.span)
+        body = p.sub(ent.block, ent.span)
         out = body.num("radius", 0.6 * edge, lo=0.0, lo_open=True)
     return out
 
@@ -180,10 +193,10 @@ def read_cloth(ctx: GenContext) -> tuple[cloth.ClothSpec, list[Entry]]:
         if np.linalg.norm(np.cross(u, v)) < 1e-9 * max(np.linalg.norm(u) * np.linalg.norm(v),
                                                        1e-300):
             raise EvalError("the two cloth axes must not be parallel", axes.span)
-    spacing = p.num("spacing", 0.05, lo=0.0, lo_open=True)
+    spacing = p.num("spacing", lo=0.0, lo_open=True)
     spec = cloth.ClothSpec(
         nx=nx, ny=ny, spacing=spacing,
-        origin=tuple(float(c) for c in p.vec("at", (0.0, 0.0, 0.0))),
+        origin=tuple(float(c) for c in p.vec("at")),
         u_axis=tuple(float(c) for c in u), v_axis=tuple(float(c) for c in v),
         pins=_pins(p, ents, nx, ny), self_collision=_cloth_self(p, ents, spacing),
         **_cloth_common(ctx, ents, name))
@@ -193,7 +206,7 @@ def read_cloth(ctx: GenContext) -> tuple[cloth.ClothSpec, list[Entry]]:
 def _cloth_common(ctx: GenContext, ents: list[Entry], name: str) -> dict[str, Any]:
     """The ClothSpec fields a grid and a mesh cloth share: springs, forces, obstacles, time."""
     p = ctx.props
-    springs = Props(p.item("springs").block if p.has("springs") else None, p.resolver, p.rng)
+    springs = p.sub(p.item("springs").block if p.has("springs") else None)
     limit_it = p.item("stretch_limit")
     stretch: float | None = 0.1
     if limit_it is not None:
@@ -202,7 +215,7 @@ def _cloth_common(ctx: GenContext, ents: list[Entry], name: str) -> dict[str, An
             stretch = None
         else:
             stretch = p.num("stretch_limit", lo=0.0, lo_open=True)
-    steps_sub = p.int("substeps", 1, lo=1, hi=1000)
+    steps_sub = p.int("substeps", lo=1, hi=1000)
     frames, h, duration = read_steps(p, name, 1.0 / 60.0, 2.0, ctx.decl.name_span,
                                  ctx.options.max_steps)
     if frames * steps_sub > ctx.options.max_steps:
@@ -211,14 +224,14 @@ def _cloth_common(ctx: GenContext, ents: list[Entry], name: str) -> dict[str, An
                             p.item("substeps").span if p.has("substeps") else ctx.decl.name_span)
     forces = _cloth_forces(p, ents)
     return dict(
-        mass=p.num("mass", 0.01, lo=0.0, lo_open=True),
+        mass=p.num("mass", lo=0.0, lo_open=True),
         structural=springs.num("structural", 800.0, lo=0.0),
         shear=springs.num("shear", 300.0, lo=0.0), bend=springs.num("bend", 50.0, lo=0.0),
         damping=springs.num("damping", 2.0, lo=0.0), air_drag=forces["air_drag"],
         gravity=forces["gravity"], wind=forces["wind"],
         wind_drag=forces["wind_drag"], obstacles=_cloth_obstacles(ctx, p, ents),
         stretch_limit=stretch,
-        integrator=p.sym("integrator", "implicit", _CLOTH_INTEGRATORS), dt=h,
+        integrator=p.sym("integrator", None, _CLOTH_INTEGRATORS), dt=h,
         duration=duration, substeps=steps_sub, max_vertices=ctx.options.max_particles)
 
 
@@ -253,7 +266,7 @@ def _cloth_mesh(ctx: GenContext, name: str) -> tuple[np.ndarray, np.ndarray]:
                             f"{ctx.options.max_particles:,}", span,
                             hint="use a coarser shape, or raise the limit with --max-particles N")
     ctx.budget(CLOTH_BYTES_PER_VERTEX * n, span, "its shape's vertex count")
-    return verts + p.vec("at", (0.0, 0.0, 0.0)), faces
+    return verts + p.vec("at"), faces
 
 
 def _mesh_pins(p: Props, ents: list[Entry], verts: np.ndarray, faces: np.ndarray
@@ -313,7 +326,7 @@ def _read_mesh_cloth(ctx: GenContext, ents: list[Entry], name: str) -> cloth.Clo
     return cloth.ClothSpec(mesh_vertices=verts, mesh_faces=faces,
                            self_collision=_cloth_self(p, ents, edge),
                            pin_vertices=_mesh_pins(p, ents, verts, faces),
-                           pressure=p.num("pressure", 0.0, lo=0.0),
+                           pressure=p.num("pressure", lo=0.0),
                            **_cloth_common(ctx, ents, name))
 
 

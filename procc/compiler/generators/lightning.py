@@ -20,11 +20,18 @@ from typing import Any
 
 import numpy as np
 
+from procc.compiler.generators import declare
 from procc.compiler import ir
 from procc.compiler.plugin import Built, GenContext, generator
 from procc.compiler.expr import describe
 from procc.compiler.props import Props, as_vec
 from procc.errors import EvalError, LimitExceeded
+
+
+LIGHTNING = declare("lightning", {
+    "path": None, "levels": 7, "roughness": 0.5, "amplitude": 0.12, "branches": 3,
+    "width": None, "color": (0.78, 0.86, 1.0), "material": None, "seed": None,
+}, symbolic={"branches", "material"})
 
 _DEFAULT_PATH = ((0.0, 10.0, 0.0), (0.0, 0.0, 0.0))
 _BRANCH_REACH = 0.85           # branches leave the first 85 % of a channel
@@ -181,7 +188,7 @@ def _material(ctx: GenContext, p: Props) -> str:
     got = p.first("material", symbolic=True)
     if got is not None:
         return ctx.material(got[0], got[1].args[0].value.span)
-    color = p.color("color", (0.78, 0.86, 1.0))
+    color = p.color("color")
     if min(color) < 0.0 or max(color) > 1.0:
         it = p.item("color")
         raise EvalError("colour components must be between 0 and 1",
@@ -197,13 +204,13 @@ def build_lightning(ctx: GenContext) -> Built:
     """A lightning bolt: a displaced polyline with recursive side branches, as cones."""
     p = ctx.props
     path = _path(ctx, p)
-    levels = p.int("levels", 7, lo=1, hi=16)
-    rough = p.num("roughness", 0.5, lo=0.0, lo_open=True)
+    levels = p.int("levels", lo=1, hi=16)
+    rough = p.num("roughness", lo=0.0, lo_open=True)
     if rough >= 1.0:
         raise EvalError(f"roughness must be below 1, got {rough:g}",
                         p.item("roughness").args[0].value.span)
-    amp = p.num("amplitude", 0.12, lo=0.0, hi=1.0)
-    branches = p.int("branches", 3, lo=0, hi=64)
+    amp = p.num("amplitude", lo=0.0, hi=1.0)
+    branches = p.int("branches", lo=0, hi=64)
     chord = float(np.linalg.norm(np.diff(path, axis=0), axis=1).sum())
     width = p.num("width", 0.004 * chord, lo=0.0, lo_open=True)
     plan = generation_counts(len(path) - 1, levels, branches)

@@ -7,6 +7,12 @@ The command line calls exactly these functions, so a script or a notebook can do
     scene = procc.build("examples/primitives.proc", seed=3)
     procc.write(scene, "out/primitives.pov")
     procc.render(scene, "out/primitives.png", size=(320, 240))
+
+load, check, diagnose, build, emit, write and render keep to a time budget
+(``Options.max_seconds``; ``max_seconds=`` for those that take a scene) as ``procc
+--max-seconds`` does, by the same mechanism (procc/errors.py: an alarm in the main thread,
+checks in long work in any thread); a call that runs out raises LimitExceeded, ``the run took
+longer than S s (--max-seconds)``, and writes nothing.
 """
 
 from __future__ import annotations
@@ -25,11 +31,23 @@ from procc.compiler.evaluate import Evaluator, evaluate
 from procc.settings import Options
 from procc.compiler.scope import ModuleScope
 from procc.dsl.imports import Program, load_program, read_source
-from procc.errors import (BackendError, ProcError, ProcErrors, ProcWarning, SourceSpan,
-                          collect_warnings, sort_key)
+from procc.errors import (BackendError, OutOfTime, ProcError, ProcErrors, ProcWarning,
+                          RenderError, SourceSpan, check_time, collect_warnings, disarm,
+                          out_of_time, sort_key, time_left, time_limit)
 
 FORMATS = tuple(formats.FORMATS)                                   # ("pov", "png", …)
 MESH_FORMATS = tuple(f.ext for f in formats.FORMATS.values() if f.mesh)
+
+
+@contextlib.contextmanager
+def _budget(seconds: float | None) -> Iterator[None]:
+    """The block under a time budget of ``seconds`` (None: none of its own; see
+    ``procc.errors.time_limit``); running out raises LimitExceeded."""
+    try:
+        with time_limit(seconds):
+            yield
+    except OutOfTime as err:
+        raise out_of_time(err.seconds) from None
 
 
 def load(path: str, *, text: str | None = None, search: list[str] | None = None,
@@ -37,6 +55,11 @@ def load(path: str, *, text: str | None = None, search: list[str] | None = None,
     """Parse a .proc file (or ``text`` under the name ``path``) and everything it imports.
     Raises ProcError on bad input."""
     opts = options or Options()
+    with _budget(opts.max_seconds):
+        return _load(path, text, search, opts)
+
+
+def _load(path: str, text: str | None, search: list[str] | None, opts: Options) -> Program:
     if text is None:
         try:
             text = read_source(path)
@@ -61,7 +84,10 @@ def parse_limits(opts: Options) -> dict[str, int]:
 
 def _is_text(source: str) -> bool:
     """Whether ``source`` is the text of a scene rather than the path of a .proc file: it has
-    a line break, or it names no file and does not end in ``.proc``."""
+    a line break, or it names no file and does not end in ``.proc``.  An existing file whose
+    name ends in ``.proc`` is a path, even with a line break in its name."""
+    if source.endswith(".proc") and os.path.isfile(source):
+        return False
     if "\n" in source:
         return True
     return not source.endswith(".proc") and not os.path.exists(source)
@@ -178,7 +204,9 @@ def diagnose(source: str | Program, options: Options | None = None, **kw: Any
              ) -> list[ProcError]:
     """Every error and warning the full check finds (see :func:`check`), sorted by place.
     Never raises for bad input: a file that cannot be read or parsed gives that error."""
-    return _diagnostics(source, _options(options, kw))[1]
+    opts = _options(options, kw)
+    with _budget(opts.max_seconds):
+        return _diagnostics(source, opts)[1]
 
 
 def check(source: str | Program, options: Options | None = None, **kw: Any) -> Program:
@@ -186,8 +214,9 @@ def check(source: str | Program, options: Options | None = None, **kw: Any) -> P
     types, vector sizes, ranges, colliders, materials, imports.  Raises ProcErrors listing
     every error (at most 20 and a count of the rest); returns the program."""
     opts = _options(options, kw)
-    prog = _program(source, opts)          # a file that cannot be read or parsed: that error
-    errors = [d for d in _diagnostics(prog, opts)[1] if not isinstance(d, ProcWarning)]
+    with _budget(opts.max_seconds):
+        prog = _program(source, opts)      # a file that cannot be read or parsed: that error
+        errors = [d for d in _diagnostics(prog, opts)[1] if not isinstance(d, ProcWarning)]
     if errors:
         raise ProcErrors(capped(errors))
     return prog
@@ -201,7 +230,7 @@ def build(source: str | Program, options: Options | None = None, **kw: Any) -> i
     messages and imports from the current folder.  ``options`` (or keywords such as
     ``seed=3``, ``max_modules=...``) are the Options."""
     opts = _options(options, kw)
-    with collect_warnings() as found:
+    with _budget(opts.max_seconds), collect_warnings() as found:
         prog, scopes = _named(source, opts)
         scene = evaluate(prog, opts, scopes)
     return dataclasses.replace(scene, warnings=tuple(sorted(found, key=sort_key)))
@@ -210,14 +239,21 @@ def build(source: str | Program, options: Options | None = None, **kw: Any) -> i
 def evaluator(source: str | Program, options: Options | None = None, **kw: Any) -> Evaluator:
     """An evaluator that has built the scene, for tools that need the per-object extras."""
     opts = _options(options, kw)
-    prog, scopes = _named(source, opts)
-    ev = Evaluator(prog, opts, scopes)
-    ev.scene = ev.run()  # type: ignore[attr-defined]
+    with _budget(opts.max_seconds):
+        prog, scopes = _named(source, opts)
+        ev = Evaluator(prog, opts, scopes)
+        ev.scene = ev.run()  # type: ignore[attr-defined]
     return ev
 
 
-def emit(scene: ir.Scene, fmt: str, **kw: Any) -> bytes:
-    """The bytes of ``scene`` in format ``fmt`` (pov, scad, svg, stl, obj, 3mf, glb, gltf, ply)."""
+def emit(scene: ir.Scene, fmt: str, *, max_seconds: float | None = None, **kw: Any) -> bytes:
+    """The bytes of ``scene`` in format ``fmt`` (pov, scad, svg, stl, obj, 3mf, glb, gltf, ply);
+    ``max_seconds``: the time budget."""
+    with _budget(max_seconds):
+        return _emit(scene, fmt, kw)
+
+
+def _emit(scene: ir.Scene, fmt: str, kw: dict[str, Any]) -> bytes:
     fmt = fmt.lower().lstrip(".")
     f = formats.FORMATS.get(fmt)
     if f is None or f.emit is None:
@@ -242,6 +278,7 @@ def _staged(staging: Staging | None) -> Iterator[Staging]:
         return
     with Staging() as st:
         yield st
+        disarm()                  # installing: the time budget no longer applies
         st.commit()
 
 
@@ -257,16 +294,23 @@ def write_assets(scene: ir.Scene, folder: str, *, staging: Staging | None = None
     return out
 
 
-def write(scene: ir.Scene, out: str, *, staging: Staging | None = None, **kw: Any) -> list[str]:
+def write(scene: ir.Scene, out: str, *, staging: Staging | None = None,
+          max_seconds: float | None = None, **kw: Any) -> list[str]:
     """Write ``scene`` to ``out`` (format from the extension) plus its assets, all or none.
 
     With ``staging`` (a :class:`procc.files.Staging`) the files are staged there and installed
-    by its ``commit()``, together with the other outputs of the run."""
+    by its ``commit()``, together with the other outputs of the run.  ``max_seconds``: the
+    time budget (nothing is written when it runs out)."""
+    with _budget(max_seconds):
+        return _write(scene, out, staging, kw)
+
+
+def _write(scene: ir.Scene, out: str, staging: Staging | None, kw: dict[str, Any]) -> list[str]:
     fmt = formats.extension(out)
     if fmt == "png":
         render(scene, out, staging=staging, **kw)
         return [out]
-    data = emit(scene, fmt, **kw)
+    data = _emit(scene, fmt, kw)
     with _staged(staging) as st:
         # The assets first: a commit installs them before the file that names them.
         written = write_assets(scene, os.path.dirname(os.path.abspath(out)), staging=st) \
@@ -277,13 +321,21 @@ def write(scene: ir.Scene, out: str, *, staging: Staging | None = None, **kw: An
 
 def render(scene: ir.Scene, png: str, *, renderer: str = "povray", size: tuple[int, int] | None
            = None, quality: int | None = None, pov_path: str | None = None, quiet: bool = False,
-           staging: Staging | None = None, **kw: Any) -> None:
+           staging: Staging | None = None, max_seconds: float | None = None, **kw: Any) -> None:
     """Render a still with POV-Ray (default) or OpenSCAD; never leaves a partial PNG.
 
     ``pov_path``: render that .pov (POV-Ray only): the one staged in ``staging`` when it is
     there (its assets beside it), else the file on disk, whose assets are expected beside it.
     Otherwise the scene is emitted to a scratch file, with its assets, in a private folder
-    that is removed afterwards.  With ``staging`` the still is installed by its commit."""
+    that is removed afterwards.  With ``staging`` the still is installed by its commit.
+    ``max_seconds``: the time budget (the renderer is stopped when it runs out)."""
+    with _budget(max_seconds):
+        _render(scene, png, renderer, size, quality, pov_path, quiet, staging, kw)
+
+
+def _render(scene: ir.Scene, png: str, renderer: str, size: tuple[int, int] | None,
+            quality: int | None, pov_path: str | None, quiet: bool, staging: Staging | None,
+            kw: dict[str, Any]) -> None:
     from procc import renderers as R
     width, height = size or scene.size
     if renderer not in ("povray", "openscad"):
@@ -294,11 +346,17 @@ def render(scene: ir.Scene, png: str, *, renderer: str = "povray", size: tuple[i
             src = st.temporary(pov_path) or pov_path
         else:
             src = _scratch_scene(scene, png, renderer, st, kw)
-        if renderer == "povray":
-            R.render_pov(src, out, size=(width, height), quality=quality or scene.quality,
-                         antialias=scene.antialias, quiet=quiet)
-        else:
-            R.render_scad(src, out, size=(width, height), camera=scene.camera, quiet=quiet)
+        left = time_left()       # the renderer's timeout: the budget left
+        try:
+            if renderer == "povray":
+                R.render_pov(src, out, size=(width, height), quality=quality or scene.quality,
+                             antialias=scene.antialias, quiet=quiet, timeout=left)
+            else:
+                R.render_scad(src, out, size=(width, height), camera=scene.camera, quiet=quiet,
+                              timeout=left)
+        except RenderError:
+            check_time()         # stopped because the budget ran out: say so
+            raise
 
 
 def _scratch_scene(scene: ir.Scene, png: str, renderer: str, st: Staging,
@@ -308,7 +366,7 @@ def _scratch_scene(scene: ir.Scene, png: str, renderer: str, st: Staging,
     folder = os.path.dirname(os.path.abspath(png))
     ext = "pov" if renderer == "povray" else "scad"
     src = st.path(os.path.join(folder, f".{Path(png).stem}.still.{ext}"), scratch=True)
-    put(src, emit(scene, ext, **kw))
+    put(src, _emit(scene, ext, kw))
     if renderer == "povray":
         for name, data in pov_assets(scene).items():
             tmp = st.path(os.path.join(folder, name), scratch=True)

@@ -16,7 +16,8 @@ import numpy as np
 
 from procc import files, formats, progress, sandbox
 from procc.settings import Options
-from procc.errors import ProcError, SourceSpan, format_error, out_of_memory
+from procc.errors import (OutOfTime, ProcError, SourceSpan, claim_stop, disarm, format_error,
+                          out_of_memory, out_of_time, reset_stop, time_limit)
 from procc.limits import LIMITS
 
 COMMANDS = ("check", "dump", "stats", "eval")
@@ -186,47 +187,42 @@ class Terminated(KeyboardInterrupt):
     """SIGTERM, raised where Ctrl-C would be so that the same clean-up runs."""
 
 
-class OutOfTime(KeyboardInterrupt):
-    """The ``--max-seconds`` budget ran out (raised by SIGALRM, like Ctrl-C)."""
-
-
 @contextlib.contextmanager
 def _stop_signals(max_seconds: float | None) -> Iterator[None]:
-    """SIGINT, SIGTERM and the ``--max-seconds`` alarm raise KeyboardInterrupt (subclasses
-    for the last two) in the main thread, wherever the run is, so every temporary file is
+    """SIGINT and SIGTERM raise KeyboardInterrupt (Terminated for the second) in the main
+    thread, wherever the run is, and so does the ``--max-seconds`` budget (OutOfTime, by
+    ``errors.time_limit``, the mechanism the API uses too), so every temporary file is
     removed and every renderer stopped on the way out.  A signal that comes while that
     clean-up runs is ignored (it must finish).  SIGINT stays ignored if it was ignored when
-    procc started (a background job).  Outside the main thread: nothing is installed."""
+    procc started (a background job).  Outside the main thread no handler is installed and
+    the budget is checked where long work checks it."""
     if threading.current_thread() is not threading.main_thread():
-        yield
+        with time_limit(max_seconds):
+            yield
         return
-    stopping = [False]
+    reset_stop()
 
     def raiser(kind: type[KeyboardInterrupt]) -> Callable[[int, Any], None]:
         def handler(signum: int, frame: Any) -> None:
-            if not stopping[0]:
-                stopping[0] = True
+            if claim_stop():
                 raise kind()
         return handler
 
-    wanted = {signal.SIGTERM: raiser(Terminated), signal.SIGALRM: raiser(OutOfTime)}
+    wanted = {signal.SIGTERM: raiser(Terminated)}
     if signal.getsignal(signal.SIGINT) is not signal.SIG_IGN:
         wanted[signal.SIGINT] = raiser(KeyboardInterrupt)
     old = {sig: signal.signal(sig, fn) for sig, fn in wanted.items()}
-    if max_seconds is not None:
-        signal.setitimer(signal.ITIMER_REAL, max_seconds)
     try:
-        yield
+        with time_limit(max_seconds):
+            yield
     finally:
-        signal.setitimer(signal.ITIMER_REAL, 0)
         for sig, fn in old.items():
             signal.signal(sig, fn)
 
 
 def disarm_deadline() -> None:
-    """Cancel the ``--max-seconds`` alarm: the outputs are about to be installed."""
-    if threading.current_thread() is threading.main_thread():
-        signal.setitimer(signal.ITIMER_REAL, 0)
+    """Cancel the ``--max-seconds`` budget: the outputs are about to be installed."""
+    disarm()
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -249,9 +245,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         if args.debug:
             traceback.print_exc()
         return 1
-    except OutOfTime:
-        print(format_error(ProcError(f"the run took longer than {budget:g} s (--max-seconds)"),
-                           {}), file=sys.stderr)
+    except OutOfTime as err:          # between the API's calls (which raise LimitExceeded)
+        print(format_error(out_of_time(err.seconds), {}), file=sys.stderr)
         return 1
     except Terminated:
         print("procc: terminated", file=sys.stderr)

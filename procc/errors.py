@@ -1,12 +1,16 @@
-"""Errors for every stage: source spans, the ProcError family and the diagnostic formatter."""
+"""Errors for every stage: source spans, the ProcError family, the diagnostic formatter, and
+the checks of the limits every stage keeps to (memory estimates, the time budget)."""
 
 from __future__ import annotations
 
 import contextlib
 import math
+import signal
+import threading
+import time
 from contextvars import ContextVar
 from dataclasses import dataclass
-from typing import Iterator
+from typing import Any, Iterator
 
 
 @dataclass(frozen=True, slots=True)
@@ -188,7 +192,9 @@ def check_memory(nbytes: float, what: str, limit_mib: int | None,
     """Refuse, before allocating, work whose estimate ``nbytes`` passes ``limit_mib`` MiB (the
     ``--max-memory`` limit; None: no limit).  ``what`` names the object ("terrain 't'"),
     ``lower`` what to lower ("its resolution").  Backends and kernels' callers use this with
-    plain arguments; generators use ``GenContext.budget``."""
+    plain arguments; generators use ``GenContext.budget``.  Also a check of the time budget
+    (:func:`check_time`): work that estimates its memory is work that can take long."""
+    check_time()
     if limit_mib is None or nbytes <= limit_mib * MIB:
         return
     need = max(1, math.ceil(nbytes / MIB)) if math.isfinite(nbytes) else math.inf
@@ -207,3 +213,139 @@ def out_of_memory(what: str, limit_mib: int | None, span: SourceSpan | None = No
     return LimitExceeded(f"{what} ran out of memory{limit}", span,
                          hint=f"lower {lower or 'its sizes'}, or lower --max-memory N so that "
                               f"such work is refused before it starts")
+
+
+def out_of_time(seconds: float) -> "LimitExceeded":
+    """The clean error for a run that passed its time budget (``--max-seconds``,
+    ``Options.max_seconds``)."""
+    return LimitExceeded(f"the run took longer than {seconds:g} s (--max-seconds)")
+
+
+# ---- the time budget of a run -------------------------------------------------------------------
+#
+# ``--max-seconds`` and ``Options.max_seconds``: :func:`time_limit` sets the budget, in the main
+# thread also as an alarm (SIGALRM) that interrupts Python code anywhere; :func:`check_time` is
+# the cooperative check of long work (every progress update, every memory estimate, the
+# meshing; manifold3d's booleans are cancelled through an ExecutionContext), the only check in
+# other threads, where no alarm can be delivered.  Running out raises OutOfTime, which the API
+# and the command line report as :func:`out_of_time`.
+
+
+class OutOfTime(KeyboardInterrupt):
+    """The time budget ran out.  A KeyboardInterrupt, as Ctrl-C is, so that no ``except
+    Exception`` (nor a check-mode collector of errors) stops it and every temporary file is
+    removed and every renderer stopped on the way out; the API turns it into the
+    LimitExceeded of :func:`out_of_time`."""
+
+    def __init__(self, seconds: float) -> None:
+        super().__init__(seconds)
+        self.seconds = seconds
+
+
+@dataclass
+class _Deadline:
+    end: float              # time.monotonic() when the budget runs out
+    seconds: float          # the budget, for the message
+    over: bool = False      # raised (or disarmed): never raised again
+
+
+_DEADLINE: ContextVar[_Deadline | None] = ContextVar("procc_deadline", default=None)
+_stopping = [False]         # the main thread is stopping (a signal or the alarm was handled)
+
+
+def claim_stop() -> bool:
+    """True the first time: the caller handles the stop (a signal, the alarm); False when a
+    stop is already under way, whose clean-up must not be interrupted by another."""
+    if _stopping[0]:
+        return False
+    _stopping[0] = True
+    return True
+
+
+def reset_stop() -> None:
+    """A new run of the main thread begins: no stop is under way."""
+    _stopping[0] = False
+
+
+def _is_main() -> bool:
+    return threading.current_thread() is threading.main_thread()
+
+
+def _arm(seconds: float) -> None:
+    signal.setitimer(signal.ITIMER_REAL, max(seconds, 1e-6))
+
+
+@contextlib.contextmanager
+def time_limit(seconds: float | None) -> Iterator[None]:
+    """Run the block under a budget of ``seconds`` (None: no budget of its own), after which
+    :class:`OutOfTime` is raised.  In the main thread an alarm (SIGALRM) raises it wherever
+    Python code runs; in any thread :func:`check_time` raises it where long work checks.
+    Budgets nest: an inner one that would end later than the one around it changes nothing,
+    and the outer alarm is set again when an inner one ends."""
+    if seconds is None:
+        yield
+        return
+    now = time.monotonic()
+    outer = _DEADLINE.get()
+    if outer is not None and not outer.over and outer.end <= now + seconds:
+        yield                              # the budget around is the tighter one
+        return
+    dl = _Deadline(now + seconds, seconds)
+    token = _DEADLINE.set(dl)
+    alarm = _is_main() and hasattr(signal, "setitimer")
+    old: Any = None
+    before = 0.0                 # an alarm someone else had set, given back at the end
+    if alarm:
+        if outer is None:
+            reset_stop()
+
+        def ring(signum: int, frame: Any) -> None:
+            if not dl.over and claim_stop():
+                dl.over = True
+                raise OutOfTime(dl.seconds)
+
+        old = signal.signal(signal.SIGALRM, ring)
+        before = signal.setitimer(signal.ITIMER_REAL, max(dl.end - time.monotonic(), 1e-6))[0]
+    try:
+        yield
+    finally:
+        _DEADLINE.reset(token)
+        if alarm:
+            signal.setitimer(signal.ITIMER_REAL, 0)
+            signal.signal(signal.SIGALRM, old)
+            if outer is not None and not outer.over:
+                _arm(outer.end - time.monotonic())
+            elif outer is None and before > 0:
+                _arm(before - (time.monotonic() - now))
+
+
+def check_time() -> None:
+    """Raise :class:`OutOfTime` if the budget of the innermost :func:`time_limit` has run out
+    (cheap: a clock read)."""
+    dl = _DEADLINE.get()
+    if dl is None or dl.over or time.monotonic() < dl.end:
+        return
+    if _is_main() and not claim_stop():
+        return                             # a stop is being handled: let it finish
+    dl.over = True
+    raise OutOfTime(dl.seconds)
+
+
+def time_left() -> float | None:
+    """Seconds left of the innermost budget (0 when over), or None without a budget."""
+    dl = _DEADLINE.get()
+    if dl is None or dl.over:
+        return None
+    return max(dl.end - time.monotonic(), 0.0)
+
+
+def disarm() -> None:
+    """The outputs are about to be installed: the innermost budget can no longer stop the run
+    (its alarm is cancelled), so a run never reports running out of time after its files were
+    written."""
+    dl = _DEADLINE.get()
+    if dl is None:
+        return
+    dl.over = True
+    if _is_main() and hasattr(signal, "setitimer"):
+        signal.setitimer(signal.ITIMER_REAL, 0)

@@ -56,6 +56,7 @@ Open (non-solid) meshes are kept aside as plain triangles where no boolean needs
 
 from __future__ import annotations
 
+import threading
 from dataclasses import dataclass, field
 from typing import Any, Callable, Iterator
 
@@ -64,7 +65,8 @@ import numpy as np
 from manifold3d import Manifold
 
 from procc.compiler import ir
-from procc.errors import BackendError, LimitExceeded, check_memory, out_of_memory
+from procc.errors import (BackendError, LimitExceeded, SourceSpan, check_memory, check_time,
+                          out_of_memory, time_left)
 
 _WELD_STEP = 2.0 ** -40       # weld tolerance, relative to the scene extent
 _WELD_SPAN = 16               # widest cluster welded, in weld tolerances
@@ -89,25 +91,30 @@ class _Items:
 
     ``verts`` is (N, V, 3); ``faces`` (F, 3) indexes one copy; ``flip`` (N,) marks copies whose
     transform mirrors (their faces are written reversed).  ``centers``/``radii`` are set for
-    true spheres so that the overlap test can be exact."""
+    true spheres so that the overlap test can be exact.  ``origins`` says where the copies
+    come from, as runs (how many copies, the source span of the object they belong to), for
+    the errors of evaluation (set by ``ManifoldBuilder.lower``; merged sets concatenate)."""
 
     verts: np.ndarray
     faces: np.ndarray
     flip: np.ndarray
     centers: np.ndarray | None = None
     radii: np.ndarray | None = None
+    origins: tuple[tuple[int, SourceSpan | None], ...] = ()
 
 
 @dataclass(eq=False)
 class _Union:
     children: list["_Node"]
     layers: np.ndarray | None = None           # layer of every part, filled by the plan pass
+    origin: SourceSpan | None = None           # the object it was lowered from
 
 
 @dataclass(eq=False)
 class _Op:
     op: ir.CsgOp                               # DIFFERENCE: children = [first, union of rest]
     children: list["_Node"]
+    origin: SourceSpan | None = None
 
 
 _Node = _Items | _Union | _Op
@@ -299,12 +306,33 @@ def _to_manifold(verts: np.ndarray, faces: np.ndarray, what: str) -> Manifold:
 def _check(m: Manifold, what: str) -> Manifold:
     """Force evaluation of ``m`` (see _eval_union) and check its status."""
     try:
+        status = _evaluated(m)
         m.num_tri()
     except manifold3d.ManifoldError as err:
         raise BackendError(f"manifold3d failed on {what} ({err.code.name})") from None
-    if m.status() != manifold3d.Error.NoError:
-        raise BackendError(f"manifold3d failed on {what} ({m.status().name})")
+    if status != manifold3d.Error.NoError:
+        raise BackendError(f"manifold3d failed on {what} ({status.name})")
     return m
+
+
+def _evaluated(m: Manifold) -> manifold3d.Error:
+    """The status of ``m``, evaluated within the run's time budget (procc/errors.py): one
+    boolean can take a minute of C++ where no alarm reaches, so a timer thread cancels it
+    through a manifold3d ExecutionContext when the budget runs out."""
+    left = time_left()
+    if left is None:
+        return m.status()
+    ctx = manifold3d.ExecutionContext()
+    timer = threading.Timer(left, ctx.cancel)
+    timer.daemon = True
+    timer.start()
+    try:
+        status = m.with_context(ctx).status()
+    finally:
+        timer.cancel()
+    if status == manifold3d.Error.Cancelled:
+        check_time()          # raises OutOfTime (the alarm may have done so first)
+    return status
 
 
 # ---------------------------------------------------------------------------------------------
@@ -379,12 +407,22 @@ def _expand(rows: np.ndarray, order: np.ndarray, start: np.ndarray, count: np.nd
     return np.column_stack([first, order[skip + np.arange(total)]])
 
 
+class _TooDense(Exception):
+    """More than _MAX_OVERLAPS overlapping pairs; ``part`` is the one in the most of them."""
+
+    def __init__(self, part: int) -> None:
+        super().__init__(part)
+        self.part = part
+
+
 def _overlaps(lo: np.ndarray, hi: np.ndarray, centers: np.ndarray, radii: np.ndarray,
               is_sphere: np.ndarray, eps: float) -> np.ndarray:
-    """Edges (E, 2) between parts whose eps-inflated boxes (or true spheres) overlap."""
+    """Edges (E, 2) between parts whose eps-inflated boxes (or true spheres) overlap; raises
+    _TooDense past _MAX_OVERLAPS of them."""
     keep = []
     kept = 0
     for p in _candidate_chunks(lo, hi, eps):
+        check_time()
         i, j = p[:, 0], p[:, 1]
         hit = np.all((lo[i] <= hi[j] + eps) & (lo[j] <= hi[i] + eps), axis=1)
         both = is_sphere[i] & is_sphere[j]
@@ -394,9 +432,24 @@ def _overlaps(lo: np.ndarray, hi: np.ndarray, centers: np.ndarray, radii: np.nda
         keep.append(p[hit])
         kept += int(hit.sum())
         if kept > _MAX_OVERLAPS:
-            raise BackendError(f"more than {_MAX_OVERLAPS} pairs of overlapping parts in one "
-                               "union: too dense to mesh")
+            hits = sum(np.bincount(e.ravel(), minlength=len(lo)) for e in keep)
+            raise _TooDense(int(np.argmax(hits)))
     return np.concatenate(keep) if keep else np.zeros((0, 2), dtype=np.int64)
+
+
+def _part_origin(node: "_Union", part: int) -> SourceSpan | None:
+    """The source span of part ``part`` of a planned union (numbered as by :func:`_parts`)."""
+    for c in node.children:
+        if isinstance(c, _Items):
+            for count, span in c.origins or ((len(c.verts), None),):
+                if part < count:
+                    return span
+                part -= count
+        elif part == 0:
+            return c.origin
+        else:
+            part -= 1
+    return None
 
 
 def _layers(n: int, edges: np.ndarray) -> np.ndarray:
@@ -539,7 +592,11 @@ class ManifoldBuilder:
             fn = self._lowerers.get(type(placed.shape))
             if fn is None:
                 raise BackendError(f"cannot mesh a {type(placed.shape).__name__}")
-            return fn(placed.shape, m)
+            check_time()
+            low = fn(placed.shape, m)
+            if low.node is not None and placed.origin is not None:
+                _stamp(low.node, placed.origin)
+            return low
         except (BackendError, LimitExceeded) as exc:
             raise exc.with_span(placed.origin)
         except ValueError as exc:
@@ -907,6 +964,19 @@ class ManifoldBuilder:
                                 lower="the detail") from None
 
 
+def _stamp(node: _Node, span: SourceSpan) -> None:
+    """Give ``span`` to the nodes of a lowered tree that have no origin yet (those lowered
+    from a placed shape without one: the parts a generator made)."""
+    if isinstance(node, _Items):
+        if not node.origins:
+            node.origins = ((len(node.verts), span),)
+        return
+    if node.origin is None:
+        node.origin = span
+        for c in node.children:
+            _stamp(c, span)
+
+
 def _positive(x: float, what: str) -> None:
     if not (np.isfinite(x) and x > 0):
         raise BackendError(f"{what} must be a positive number, got {x}")
@@ -1026,7 +1096,9 @@ def _merge_items(group: list[_Items]) -> _Items:
     if len(group) == 1:
         return group[0]
     merged = _Items(np.concatenate([g.verts for g in group]), group[0].faces,
-                    np.concatenate([g.flip for g in group]))
+                    np.concatenate([g.flip for g in group]),
+                    origins=tuple(run for g in group
+                                  for run in g.origins or ((len(g.verts), None),)))
     centers = [g.centers for g in group if g.centers is not None]
     radii = [g.radii for g in group if g.radii is not None]
     if len(centers) == len(radii) == len(group):
@@ -1051,7 +1123,14 @@ def _plan(node: _Union | _Op, eps: float) -> bool:
             booleans |= _plan(c, eps)
     if node.children:
         lo, hi, cen, rad, sph = _parts(node)
-        node.layers = _layers(len(lo), _overlaps(lo, hi, cen, rad, sph, eps))
+        try:
+            edges = _overlaps(lo, hi, cen, rad, sph, eps)
+        except _TooDense as err:
+            raise BackendError(f"more than {_MAX_OVERLAPS:,} pairs of overlapping parts in one "
+                               "union: too dense to mesh", _part_origin(node, err.part),
+                               hint="fewer or smaller parts where they crowd together"
+                               ) from None
+        node.layers = _layers(len(lo), edges)
         booleans |= int(node.layers.max()) > 0
     return booleans
 

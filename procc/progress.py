@@ -12,6 +12,10 @@ Three modes, chosen once per run by :func:`set_enabled`:
 
 The environment variable ``PROCC_PROGRESS`` (``bar``, ``log`` or ``off``) overrides the choice
 made from the terminal; ``-q`` overrides both.
+
+Every update is also a check of the run's time budget (``errors.check_time``): long work is
+where a budget runs out, and in a thread other than the main one these checks are what stops
+it.
 """
 
 from __future__ import annotations
@@ -21,6 +25,8 @@ import os
 import sys
 import time
 from typing import Iterator, TextIO
+
+from procc.errors import check_time
 
 LOG_MIN = 0.5      # seconds: shorter stages are not logged
 LOG_EVERY = 10.0   # seconds between the lines of a long stage in a log
@@ -90,6 +96,7 @@ class Progress:
         return spent * (1.0 - min(frac, 1.0)) / frac
 
     def update(self, done: float) -> None:
+        check_time()
         self.done = float(done)
         if self.mode == "off":
             return

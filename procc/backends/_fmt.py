@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 import re
-from typing import Callable, Iterable
+from typing import Iterable
 
 import numpy as np
 
@@ -53,30 +53,30 @@ _CHUNK_ROWS = 1 << 16     # rows formatted at once: bounds the temporary string 
 
 
 def array_rows(a: np.ndarray, digits: int = 8, brackets: str = "<>", per_line: int = 4) -> str:
-    """Format an (N, k) array as comma-separated vectors, a few per line, vectorised (in
-    chunks of rows, so the temporary fixed-width string arrays stay small)."""
+    """Format an (N, k) array as comma-separated vectors, a few per line: every number as
+    ``%.{digits}g`` (no ``-0``), by one C-level ``%`` per chunk of rows (a chunk's template
+    holds one ``%`` field per number), so the temporary strings stay small."""
     a = np.asarray(a, dtype=float)
     check_finite(a)
-    return _rows(a, lambda part: np.char.mod(f"%.{digits}g", np.where(part == 0, 0.0, part)),
-                 brackets, per_line)
+    return _rows(np.where(a == 0, 0.0, a), f"%.{digits}g", brackets, per_line)
 
 
 def int_rows(a: np.ndarray, brackets: str = "<>", per_line: int = 6) -> str:
     """Format an (N, k) integer array as vectors."""
-    a = np.asarray(a, dtype=np.int64)
-    return _rows(a, lambda part: np.char.mod("%d", part), brackets, per_line)
+    return _rows(np.asarray(a, dtype=np.int64), "%d", brackets, per_line)
 
 
-def _rows(a: np.ndarray, fmt: Callable[[np.ndarray], np.ndarray], brackets: str,
-          per_line: int) -> str:
+def _rows(a: np.ndarray, field: str, brackets: str, per_line: int) -> str:
+    a = a[:, None] if a.ndim == 1 else a
+    item = brackets[0] + ",".join([field] * a.shape[1]) + brackets[1]
+    line = ",".join([item] * per_line)
     step = max(per_line, _CHUNK_ROWS - _CHUNK_ROWS % per_line)   # whole lines per chunk
     chunks: list[str] = []
     for start in range(0, len(a), step):
         part = a[start:start + step]
-        rows = fmt(part.ravel()).reshape(part.shape).tolist()
-        items = [brackets[0] + ",".join(row) + brackets[1] for row in rows]
-        chunks.append(",\n".join(",".join(items[i:i + per_line])
-                                  for i in range(0, len(items), per_line)))
+        full, rest = divmod(len(part), per_line)
+        lines = [line] * full + ([",".join([item] * rest)] if rest else [])
+        chunks.append(",\n".join(lines) % tuple(part.ravel().tolist()))
     return ",\n".join(chunks)
 
 
@@ -99,3 +99,14 @@ def unique_idents(names: Iterable[str], prefix: str, taken: set[str]) -> dict[st
         taken.add(cand)
         out[name] = cand
     return out
+
+
+def header_text(text: str | None) -> str:
+    """``text`` (a scene's path) fit for a file header: one line of printable ASCII, every
+    other character written as its Python escape (``é`` as ``\\xe9``, a line break as
+    ``\\n``), so a file name can neither break an ASCII format nor add lines to a header;
+    ``-`` for none."""
+    if not text:
+        return "-"
+    return "".join(c if " " <= c <= "~" else c.encode("unicode_escape").decode("ascii")
+                   for c in text)

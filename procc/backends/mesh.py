@@ -40,6 +40,7 @@ import numpy as np
 from manifold3d import Manifold
 
 from procc import meshing
+from procc.backends._fmt import header_text
 from procc.compiler import ir
 from procc.errors import BackendError
 
@@ -220,13 +221,13 @@ def _stl(g: _Geometry, source: str) -> bytes:
     n = np.where(length > 0, n / np.where(length > 0, length, 1.0), 0.0)
     rec = np.zeros(len(f), dtype=[("n", "<f4", 3), ("v", "<f4", (3, 3)), ("attr", "<u2")])
     rec["n"], rec["v"] = n, tri
-    header = f"procc binary STL, z up, from {source or '-'}".encode("utf-8", "replace")[:80]
+    header = f"procc binary STL, z up, from {header_text(source)}".encode("ascii")[:80]
     return header.ljust(80, b" ") + struct.pack("<I", len(f)) + rec.tobytes()
 
 
 def _obj(g: _Geometry, source: str) -> bytes:
     v, f = _converted(g, _ZUP)
-    head = (f"# procc OBJ export from {source or '-'}\n"
+    head = (f"# procc OBJ export from {header_text(source)}\n"
             "# z up, right-handed; faces counter-clockwise seen from outside\no procc\n")
     body = _fill("v %s %s %s\n", _numbers(v)) + _fill("f %s %s %s\n",
                                                       np.char.mod("%d", f + 1))
@@ -236,7 +237,7 @@ def _obj(g: _Geometry, source: str) -> bytes:
 def _ply(g: _Geometry, source: str) -> bytes:
     v, f = _converted(g, _ZUP)
     head = ("ply\nformat binary_little_endian 1.0\n"
-            f"comment procc export from {source or '-'} (z up)\n"
+            f"comment procc export from {header_text(source)} (z up)\n"
             f"element vertex {len(v)}\nproperty double x\nproperty double y\nproperty double z\n"
             f"element face {len(f)}\nproperty list uchar int vertex_indices\nend_header\n")
     rec = np.zeros(len(f), dtype=[("n", "u1"), ("i", "<i4", 3)])
@@ -282,7 +283,8 @@ def _3mf(g: _Geometry, source: str) -> bytes:
     model = ('<?xml version="1.0" encoding="UTF-8"?>\n<model unit="millimeter" xml:lang="en-US" '
              'xmlns="http://schemas.microsoft.com/3dmanufacturing/core/2015/02">\n'
              '<metadata name="Application">procc</metadata>\n'
-             f'<metadata name="Title">{_xml_text(source or "procc scene")}</metadata>\n'
+             f'<metadata name="Title">{_xml_text(header_text(source or "procc scene"))}'
+             '</metadata>\n'
              "<resources>\n" + "".join(objects) + "</resources>\n<build>" + "".join(items)
              + "</build>\n</model>\n")
     buf = io.BytesIO()

@@ -313,6 +313,32 @@ def _gauss(ctx: Ctx, a: list[Value], kw: dict[str, Value], span: SourceSpan) -> 
     return _draw(ctx, m, sd, lambda shape: ctx.rng.normal(m, sd, shape), span)
 
 
+@builtin("keys", 3, 4)
+def _keys(ctx: Ctx, a: list[Value], kw: dict[str, Value], span: SourceSpan) -> Value:
+    """keys(t, [t0, t1, …], [v0, v1, …], "ease"): a keyframed value at time t."""
+    from procc.compiler.kernels import keyframes
+    ease = a[3] if len(a) > 3 else "linear"
+    if not isinstance(ease, str):
+        raise EvalError(f"the ease of keys() is a string like \"in_out\", got {describe(ease)}",
+                        span, hint=f"choose one of: {', '.join(keyframes.EASES)}")
+    try:
+        out = keyframes.interpolate(_num(a[0], span), _vec(a[1], span),
+                                    _num(a[2], span, "a vector of values"), ease)
+    except ValueError as err:
+        raise EvalError(f"keys(): {err}", span) from None
+    return _scalarize(out)
+
+
+@builtin("path", 2, 2)
+def _path(ctx: Ctx, a: list[Value], kw: dict[str, Value], span: SourceSpan) -> Value:
+    """path(u, [p0, p1, …]): the point at u in [0, 1] of a smooth curve through the points."""
+    from procc.compiler.kernels import keyframes
+    try:
+        return _scalarize(keyframes.path(_num(a[0], span), _num(a[1], span, "a list of points")))
+    except ValueError as err:
+        raise EvalError(f"path(): {err}", span) from None
+
+
 CONSTANTS: dict[str, float] = {"pi": math.pi, "tau": math.tau, "e": math.e, "phi": (1 + 5 ** 0.5) / 2}
 
 

@@ -456,13 +456,19 @@ class Simulation:
         self.history: deque[tuple[float, IntArray, FloatArray]] = deque(
             maxlen=max(system.trail_samples, 1))
         self.died = 0
+        self.step = 0                   # steps run so far
 
     def run(self, stop: int | None = None, on_step: StepCallback | None = None) -> SimResult:
-        """Run ``stop`` steps (default: all of them); ``on_step(t, x, v)`` after each step, over
-        the live particles in birth order (the arrays are replaced every step: copy to keep)."""
+        """Run on to step ``stop`` (default: the last) from where the simulation stands, and
+        return the state there; ``on_step(t, x, v)`` after each step, over the live particles
+        in birth order (the arrays are replaced every step: copy to keep).  A later call goes
+        on from there, so an animation runs its simulation once for all its frames."""
         system = self.system
         steps = system.steps if stop is None else min(stop, system.steps)
-        for step in range(steps):
+        if steps < self.step:
+            raise ValueError(f"the simulation is at step {self.step}; it cannot go back to "
+                             f"step {steps}")
+        for step in range(self.step, steps):
             t = step * system.h
             for k, ks in enumerate(system.kinds):
                 if ks.generation:
@@ -476,6 +482,7 @@ class Simulation:
                 self.history.append((t + system.h, self.pool.ids.copy(), self.pool.x.copy()))
             if on_step is not None:
                 on_step(t + system.h, self.pool.x, self.pool.v)
+            self.step = step + 1
         return self._result(steps)
 
     def _spawn_primary(self, k: int, n: int, t: float) -> None:

@@ -14,7 +14,7 @@ from typing import Any, Callable, Iterator, Sequence
 
 import numpy as np
 
-from procc import files, formats, progress, sandbox
+from procc import animation, files, formats, progress, sandbox
 from procc.settings import Options
 from procc.errors import (OutOfTime, ProcError, SourceSpan, claim_stop, disarm, format_error,
                           out_of_memory, out_of_time, reset_stop, time_limit)
@@ -67,6 +67,23 @@ def _seconds(text: str) -> float:
     return v
 
 
+def _frame_number(text: str) -> int:
+    try:
+        k = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a frame number, got {text!r}") from None
+    if k < 0:
+        raise argparse.ArgumentTypeError(f"frames count from 0, got {k}")
+    return k
+
+
+def _fps(text: str) -> float:
+    v = _seconds(text)
+    if v > 1000:
+        raise argparse.ArgumentTypeError(f"at most 1000 frames per second, got {text!r}")
+    return v
+
+
 def _scene_options(p: argparse.ArgumentParser) -> None:
     """What every command reading a scene takes: params, seed, search path, limits."""
     p.add_argument("-D", dest="defines", action="append", default=[], metavar="NAME=VALUE",
@@ -86,6 +103,15 @@ def _scene_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--sandbox", action="store_true",
                    help="for untrusted scenes: files confined to the scene's folder and the "
                         "stdlib, no excerpts of other files, limits on")
+    anim = p.add_argument_group("animation", "a scene with `frames N` in its scene block is an "
+                                             "animation; these choose its frames")
+    anim.add_argument("--frame", type=_frame_number, metavar="K",
+                      help="build only frame K (0 .. N-1): a still of that moment")
+    anim.add_argument("--frames", dest="frames_arg", metavar="N|A..B",
+                      help="the number of frames (overrides the scene's), or which of them "
+                           "to make (A..B, both included)")
+    anim.add_argument("--fps", type=_fps, metavar="F", help="frames per second (overrides the "
+                                                              "scene's)")
     _run_options(p)
 
 
@@ -176,10 +202,17 @@ def options_from(args: argparse.Namespace, sources: dict[str, str] | None = None
         if lim.ceiling is not None and limits[lim.field] > lim.ceiling:
             raise ProcError(f"{lim.flag} can be at most {lim.ceiling:,}, got "
                             f"{limits[lim.field]:,}")
+    count = None
+    if args.frames_arg is not None:
+        try:
+            count, _, _ = animation.parse_range(args.frames_arg)
+        except ValueError as err:
+            raise ProcError(str(err)) from None
     opts = Options(seed=args.seed, defines=_parse_defines(args.defines, sources),
                    search=args.search, size=_size(getattr(args, "size", None), limits["max_image"]),
                    quality=quality, progress=not args.quiet, max_seconds=args.max_seconds,
-                   sandbox=args.sandbox, **limits)
+                   sandbox=args.sandbox, frame=args.frame or 0, frames=count, fps=args.fps,
+                   **limits)
     return sandbox.effective(opts)
 
 
@@ -334,17 +367,46 @@ def _build(args: argparse.Namespace, opts: Options, sources: dict[str, str]) -> 
 
 def cmd_compile(args: argparse.Namespace, opts: Options, sources: dict[str, str]) -> int:
     for out in args.outputs:
-        if formats.extension(out) not in formats.FORMATS:
+        if formats.extension(out) not in formats.FORMATS and not animation.is_video(out):
             raise ProcError(f"cannot tell the output format of {out!r}",
-                            hint=f"use one of: {formats.listing(', ')}")
+                            hint=f"use one of: {formats.listing(', ')} "
+                                 f"{' '.join(animation.VIDEO_EXTENSIONS)}")
+    moving = [o for o in args.outputs if animation.is_pattern(o) or animation.is_video(o)]
+    if args.frame is not None and moving:
+        raise ProcError(f"--frame {args.frame} makes one still: write it to a plain file name, "
+                        f"not {moving[0]!r}")
+    if not moving and args.frames_arg is None:
+        scene = _build(args, opts, sources)
+        if scene.frames > 1 and args.frame is None:
+            raise ProcError(f"{args.file} is an animation of {scene.frames} frames: write it to "
+                            f"a frame pattern (frames/f%04d.png) or a video (.gif, .mp4, .webm)",
+                            hint="or make one still of it with --frame K")
+        if args.frame is not None and args.frame >= scene.frames:
+            raise ProcError(f"--frame {args.frame}: the animation has frames 0 to "
+                            f"{scene.frames - 1}")
+        _write_outputs(args, scene, {o: o for o in args.outputs}, opts)
+        if not args.quiet:
+            for out in _still_order(args.outputs):
+                print(f"wrote {out}", file=sys.stderr)
+        return 0
+    return _animate(args, opts, sources, moving)
+
+
+def _still_order(outputs: list[str]) -> list[str]:
+    """Files first, stills last: a still renders from the .pov this run wrote, never a stale
+    one."""
+    return sorted(outputs, key=lambda o: o.lower().endswith(".png"))
+
+
+def _write_outputs(args: argparse.Namespace, scene: Any, paths: dict[str, str],
+                   opts: Options) -> None:
+    """Write ``scene`` to ``paths`` (requested output -> file), all or nothing: every output
+    and asset is staged, and installed only when all succeeded."""
     from procc import api
-    scene = _build(args, opts, sources)
-    povs = [o for o in args.outputs if o.lower().endswith(".pov")]
-    # Files first, stills last: a still renders from the .pov this run wrote, never a stale one.
-    ordered = sorted(args.outputs, key=lambda o: o.lower().endswith(".png"))
-    # All or nothing: every output and asset is staged, and installed only when all succeeded.
+    targets = _still_order(list(paths.values()))
+    povs = [t for t in targets if t.lower().endswith(".pov")]
     with files.Staging() as st:
-        for out in ordered:
+        for out in targets:
             if out.lower().endswith(".png"):
                 pov = povs[0] if povs and args.renderer == "povray" else None
                 api.render(scene, out, renderer=args.renderer, size=opts.size,
@@ -355,9 +417,43 @@ def cmd_compile(args: argparse.Namespace, opts: Options, sources: dict[str, str]
                     api.write(scene, out, scad_mode=args.scad_mode, staging=st)
         disarm_deadline()
         st.commit()
+
+
+def _animate(args: argparse.Namespace, opts: Options, sources: dict[str, str],
+             outputs: list[str]) -> int:
+    """Frame patterns and videos: every frame of the selection, then the videos."""
+    from procc import api
+    import dataclasses
+    plain = [o for o in args.outputs if o not in outputs]
+    if plain:
+        raise ProcError(f"an animation writes frame patterns (frames/f%04d.png) and videos; "
+                        f"{plain[0]!r} is neither", hint="make one still with --frame K")
+    program = api.check(args.file, opts)
+    first = api.build(program, dataclasses.replace(opts, check_only=True))
+    count, start, stop = (animation.parse_range(args.frames_arg) if args.frames_arg
+                          else (None, 0, None))
+    if start >= first.frames:
+        raise ProcError(f"--frames {args.frames_arg}: the animation has frames 0 to "
+                        f"{first.frames - 1}")
+    frames = animation.Frames(first.frames, first.fps, start, stop)
+
+    def write_frame(fopts: Options, paths: dict[str, str]) -> None:
+        scene = api.build(program, fopts)
+        for w in api.capped(list(scene.warnings)):
+            if fopts.frame == frames.first:          # a warning once, not once per frame
+                print(format_error(w, {**_sources_of(w, args), **sources}), file=sys.stderr)
+        _write_outputs(args, scene, paths, fopts)
+
+    written = animation.run(outputs, opts, frames, program.sources, write_frame,
+                            extra=[args.renderer, args.scad_mode])
     if not args.quiet:
-        for out in ordered:
-            print(f"wrote {out}", file=sys.stderr)
+        n = len(frames.numbers)
+        for out in outputs:
+            what = out if animation.is_video(out) else f"{n} frame{'s' if n != 1 else ''} " \
+                f"{animation.frame_path(out, frames.numbers[0])} .. " \
+                f"{animation.frame_path(out, frames.numbers[-1])}"
+            print(f"wrote {what}", file=sys.stderr)
+    del written
     return 0
 
 

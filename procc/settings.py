@@ -43,6 +43,13 @@ class Options:
     progress: bool = False
     # check mode: evaluate and validate everything, run no generator kernel, collect errors
     check_only: bool = False
+    # animation: the frame to build (the names `frame` and `time`), and the command line's
+    # overrides of the scene's `frames` and `fps`
+    frame: int = 0
+    frames: int | None = None
+    fps: float | None = None
+    # what the frames of one animation run share (simulation state): procc/animation.py
+    session: dict[str, Any] | None = field(default=None, compare=False, repr=False)
 
 
 

@@ -4,7 +4,8 @@ from __future__ import annotations
 
 from typing import Iterator
 
-from procc.compiler.expr import BUILTINS, CONSTANTS, EXTERNAL_FUNCS, SYMBOL_FUNCS, did_you_mean
+from procc.compiler.expr import (BUILTINS, CLOCK_NAMES, CONSTANTS, EXTERNAL_FUNCS, SYMBOL_FUNCS,
+                                 did_you_mean)
 from procc.compiler.schema import SCENE_BLOCK, BlockInfo, Schema, block
 from procc.compiler.scope import ModuleScope
 from procc.dsl import ast
@@ -26,7 +27,7 @@ class _Checker:
     def __init__(self, scope: ModuleScope, errors: list[ProcError]) -> None:
         self.scope = scope
         self.errors = errors
-        self.top = set(scope.visible_names())
+        self.top = set(scope.visible_names()) | set(CLOCK_NAMES)
 
     def err(self, msg: str, span: ast.SourceSpan, hint: str | None = None) -> None:
         self.errors.append(CheckError(msg, span, hint))

@@ -35,6 +35,7 @@ from procc.limits import LIMIT
 
 
 PRIMITIVES = ("sphere", "box", "cylinder", "cone", "torus", "plane", "mesh")
+MAX_FRAMES = 100_000        # frames of one animation, at most
 
 
 class Evaluator:
@@ -78,6 +79,7 @@ class Evaluator:
 
     def _run(self) -> ir.Scene:
         self.errors: list[ProcError] = []
+        self.timeline = self.start_clock()
         if self.main.errors and not self.options.check_only:
             raise ProcErrors(list(self.main.errors))   # (check mode: check.py reports them)
         self.guard(apply_overrides, self.main, self.options.defines)
@@ -88,6 +90,7 @@ class Evaluator:
                 self.guard(build_material, DeclRef(decl, self.main), decl.name,
                            self.options.seed, {})
         settings = self.guard(self.scene_settings) or {}
+        settings.update(self.timeline)
         if self.options.check_only:
             names = block_names(self.main.module.statements)     # once, not per statement
             objects = [o for s in self.main.module.statements
@@ -118,6 +121,28 @@ class Evaluator:
         return None
 
     # -- the scene block --
+    def start_clock(self) -> dict[str, Any]:
+        """The animation's `frames` and `fps` (the command line's first), and the names
+        `frame` and `time` of the frame this build shows, in every module's scope."""
+        clock = self.main.clock
+        for scope in self.scopes.values():
+            scope.clock = clock
+        k = self.options.frame
+        clock.update(frame=float(k), time=k / (self.options.fps or 24.0))
+        block = next((s for s in self.main.module.statements if isinstance(s, ast.SceneStmt)),
+                     None)
+        p = Props(block.body if block else None, self.main, derive_rng(self.options.seed,
+                                                                       "scene"))
+        frames = self.options.frames or self.guard(
+            lambda: p.int("frames", 1, lo=1, hi=MAX_FRAMES)) or 1
+        fps = self.options.fps or self.guard(
+            lambda: p.num("fps", 24.0, lo=0.0, hi=1000.0, lo_open=True)) or 24.0
+        if k >= frames:
+            raise EvalError(f"frame {k} is past the animation's last frame, {frames - 1}",
+                            p.item("frames").span if p.has("frames") else None)
+        clock.update(frame=float(k), time=k / fps)
+        return {"frames": frames, "fps": fps, "frame": k}
+
     def scene_settings(self) -> dict[str, Any]:
         blocks = [s for s in self.main.module.statements if isinstance(s, ast.SceneStmt)]
         if len(blocks) > 1:
@@ -270,7 +295,12 @@ class Evaluator:
                 material = self.material_name(v, mod.value.span)
                 continue
             v = eval_in(mod.value, resolver, rng)
-            m = transform_of(mod.key, v, mod.value.span) @ m
+            if not self.options.check_only:
+                m = transform_of(mod.key, v, mod.value.span) @ m
+            elif mod.key in ("at", "translate"):  # check mode checks the modifiers and composes
+                as_vec(v, mod.value.span, mod.key, 3)  # none (its scene is not the result)
+            else:
+                transform_of(mod.key, v, mod.value.span)
         return ir.Placed(placed.shape, m, material, placed.name, item.span)
 
     def shape(self, shape: ast.Shape, resolver: Any, at: tuple[str, ...]) -> ir.Placed:

@@ -329,15 +329,19 @@ def _keys(ctx: Ctx, a: list[Value], kw: dict[str, Value], span: SourceSpan) -> V
     return _scalarize(out)
 
 
-@builtin("path", 2, 2)
-def _path(ctx: Ctx, a: list[Value], kw: dict[str, Value], span: SourceSpan) -> Value:
-    """path(u, [p0, p1, …]): the point at u in [0, 1] of a smooth curve through the points."""
+@builtin("spline", 2, 2)
+def _spline(ctx: Ctx, a: list[Value], kw: dict[str, Value], span: SourceSpan) -> Value:
+    """spline(u, [p0, p1, …]): the point at u in [0, 1] of a smooth curve through the points."""
     from procc.compiler.kernels import keyframes
     try:
         return _scalarize(keyframes.path(_num(a[0], span), _num(a[1], span, "a list of points")))
     except ValueError as err:
-        raise EvalError(f"path(): {err}", span) from None
+        raise EvalError(f"spline(): {err}", span) from None
 
+
+#: The names of the moment a scene shows: ``frame`` (0 .. frames - 1) and ``time`` (= frame /
+#: fps, in seconds); both 0 in a still.  A param or declaration of the same name hides them.
+CLOCK_NAMES = ("frame", "time")
 
 CONSTANTS: dict[str, float] = {"pi": math.pi, "tau": math.tau, "e": math.e, "phi": (1 + 5 ** 0.5) / 2}
 

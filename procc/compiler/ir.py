@@ -270,6 +270,9 @@ class Scene:
     warnings: tuple[Any, ...] = ()       # ProcWarnings found while building (results that may be wrong)
     max_triangles: int = 20_000_000      # the triangle limit of meshed output (--max-triangles)
     max_memory: int | None = 4096        # MiB a backend may allocate (--max-memory); None: none
+    frames: int = 1                      # an animation's frame count (1: a still)
+    fps: float = 24.0                    # its frames per second
+    frame: int = 0                       # the frame this scene shows
 
 
 # ---------------------------------------------------------------------------------------------

@@ -116,6 +116,41 @@ class GenContext:
                      self.ev.options.max_memory, span or self.decl.name_span, lower)
 
     @property
+    def frame(self) -> int:
+        """The frame this build shows (0 in a still)."""
+        return int(self.ev.timeline["frame"])
+
+    @property
+    def frames(self) -> int:
+        """The animation's frame count (1: a still)."""
+        return int(self.ev.timeline["frames"])
+
+    @property
+    def time(self) -> float:
+        """The time this build shows, in seconds (frame / fps)."""
+        return self.frame / float(self.ev.timeline["fps"])
+
+    @property
+    def length(self) -> float:
+        """The animation's length in seconds, last frame / fps (0 in a still): what a
+        simulation runs for when its block does not say `duration`."""
+        return (self.frames - 1) / float(self.ev.timeline["fps"])
+
+    def session(self, key: tuple[Any, ...], make: Callable[[], Any],
+                fresh: Callable[[Any], bool] | None = None) -> Any:
+        """State this object keeps from one frame of an animation to the next (a simulation
+        run on to the frame's time): made by ``make()`` at the first frame, or again when
+        ``fresh(state)`` says it cannot serve this frame; a still has no session."""
+        store = self.ev.options.session
+        if store is None:
+            return make()
+        full = (self.inst.ref.qualified, self.name, *key)
+        state = store.get(full)
+        if state is None or (fresh is not None and not fresh(state)):
+            state = store[full] = make()
+        return state
+
+    @property
     def checking(self) -> bool:
         """Check mode: read and validate every property, then return :meth:`stand_in`."""
         return self.ev.options.check_only

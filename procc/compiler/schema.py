@@ -22,7 +22,7 @@ CAMERA: Schema = {"at": None, "look_at": None, "angle": None, "orthographic": No
 LIGHT: Schema = {"at": None, "color": None, "shadows": None, "area": None}
 SCENE: Schema = {
     "camera": CAMERA, "light": LIGHT, "sky": None, "ground": {"material": None},
-    "size": None, "antialias": None, "quality": None, "seed": None,
+    "size": None, "antialias": None, "quality": None, "seed": None, "frames": None, "fps": None,
 }
 
 #: Option-word properties outside generator blocks: the scene's `ground` and `material`, a

@@ -170,6 +170,7 @@ class ModuleScope(Resolver):
         self._values: dict[str, Value] = {}
         self._busy: set[str] = set()
         self.errors: list[CheckError] = []
+        self.clock: dict[str, float] = {}          # frame and time (set by the evaluator)
         self._index()
 
     # -- indexing --
@@ -209,6 +210,7 @@ class ModuleScope(Resolver):
     def scope_of(self, path: str) -> "ModuleScope":
         if path not in self.scopes:
             self.scopes[path] = ModuleScope(self.program, path, self.scopes, self.seed)
+            self.scopes[path].clock = self.clock
         return self.scopes[path]
 
     def qualify(self, name: str) -> str:
@@ -239,6 +241,8 @@ class ModuleScope(Resolver):
             return v
         if head in self.decls and len(name) == 1:
             return DeclRef(self.decls[head], self)
+        if head in self.clock and len(name) == 1:
+            return self.clock[head]
         raise KeyError(name)
 
     def lookup_member(self, name: tuple[str, ...], span: SourceSpan, ns: str) -> Value:
@@ -328,5 +332,10 @@ def apply_overrides(scope: ModuleScope, defines: dict[str, Value]) -> None:
 def eval_in(expr: ast.Expr, resolver: Resolver, rng: np.random.Generator,
             symbols_ok: bool = False, env: dict[str, Any] | None = None) -> Value:
     """Evaluate one expression in a resolver (compile-time constant context)."""
+    kind = type(expr)
+    if kind is ast.Num:          # literals, the most common values, without compiling: the
+        return expr.value        # values ExprCompiler gives them
+    if kind is ast.Vector and all(type(x) is ast.Num for x in expr.items):
+        return np.array([x.value for x in expr.items], dtype=float)
     fn = ExprCompiler(resolver, runtime=frozenset(env or ()), symbols_ok=symbols_ok).compile(expr)
     return fn(Ctx(env=env or {}, rng=rng))

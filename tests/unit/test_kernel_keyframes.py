@@ -52,11 +52,11 @@ def test_bad_keys(times: list, values: list, message: str) -> None:
         keyframes.interpolate(0.5, np.array(times, float), np.array(values, float))
 
 
-def test_keys_and_path_in_expressions() -> None:
+def test_keys_and_spline_in_expressions() -> None:
     from conftest import run_procc
     done = run_procc("eval", 'keys(1.25, [0, 2.5, 5], [[0,1,0],[4,2,0],[0,1,0]], "in_out")')
     assert (done.returncode, done.stdout.strip()) == (0, "[2, 1.5, 0]")
-    done = run_procc("eval", "path(0.5, [[0, 0, 0], [1, 1, 0], [2, 0, 0]])")
+    done = run_procc("eval", "spline(0.5, [[0, 0, 0], [1, 1, 0], [2, 0, 0]])")
     assert (done.returncode, done.stdout.strip()) == (0, "[1, 1, 0]")
     done = run_procc("eval", 'keys(1, [0, 2], [0, 10], "bouncy")')
     assert done.returncode == 1

@@ -877,8 +877,8 @@ def read_particles(ctx: GenContext) -> tuple[SimSpec, list[RenderSpec], ColourBy
     force_list, force_spans = read_forces(p, ents, force_rng)
     colliders = read_colliders(ctx, p, ents, sphere_r)
     integrator = Integrator(p.sym("integrator", None, _INTEGRATORS))
-    steps, h, _ = read_steps(p, f"particles '{ctx.decl.name}'", 1.0 / 240.0, 1.0,
-                         ctx.decl.name_span, ctx.options.max_steps)
+    steps, h, _ = read_steps(p, f"particles '{ctx.decl.name}'", 1.0 / 240.0,
+                             ctx.length or 1.0, ctx.decl.name_span, ctx.options.max_steps)
     spec = SimSpec(kinds, force_list, colliders, integrator, steps, h, pins=_particle_pins(p, ents),
                    name=ctx.decl.name, span=ctx.decl.name_span, force_spans=force_spans)
     trails = [r for r in renders if r.kind == "trails"]
@@ -942,7 +942,13 @@ def build_particles(ctx: GenContext) -> Built:
     if ctx.checking:                   # the limits are checked; the simulation is not run
         return ctx.stand_in(read_material(ctx, ctx.props, ents, f"{ctx.name}.particles",
                                           (0.85, 0.88, 0.95)))
-    res = run(sim, spec, ctx.name)
+    if ctx.frames > 1:       # an animation: run on to this frame's time, once for all frames
+        stop = min(spec.steps, round(ctx.time / spec.h))
+        sim = ctx.session(("simulation", spec.steps, spec.h), lambda: sim,
+                          lambda old: old.step <= stop)
+        res = run(sim, spec, ctx.name, stop=stop)
+    else:
+        res = run(sim, spec, ctx.name)
     material = read_material(ctx, ctx.props, ents, f"{ctx.name}.particles", (0.85, 0.88, 0.95))
     parts, counts = draw(ctx, renders, cast(list[KindSpec], spec.kinds), res, by, material)
     trail_pts = [res.trail] if res.trail is not None else []

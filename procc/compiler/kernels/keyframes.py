@@ -4,7 +4,7 @@
 held at the first key before it and at the last after it, and between two keys ``linear``,
 eased (``in``, ``out``, ``in_out``: quadratic / smoothstep on each segment, so the motion stops
 at every key), ``step`` (the earlier key's value) or ``smooth`` (a Catmull-Rom curve through
-every key, so the motion does not stop at the keys).  ``path(u, points)`` walks a closed-form
+every key, so the motion does not stop at the keys).  ``path(u, points)`` (the language's ``spline``) walks a closed-form
 Catmull-Rom curve through ``points`` as ``u`` goes from 0 to 1 (clamped), one segment per
 equal share of ``u``: a camera path.  Pure numpy; errors are ``ValueError``.
 """

@@ -1,0 +1,187 @@
+"""Animations: a scene with ``frames N`` built and written frame by frame.
+
+A scene is an animation when its scene block says ``frames N`` (N > 1) or the command line
+gives ``--frames N``.  Each frame is a build of the same program with ``Options.frame`` set
+(the names ``frame`` and ``time`` in every expression); the simulations keep their state from
+one frame to the next in the run's ``Options.session``, so a particle system runs once for
+the whole animation.  Outputs:
+
+* a file name with a printf pattern, ``frames/f%04d.png`` (or ``.pov``, ``.stl`` …): one file
+  per frame, with a manifest beside them (``.procc-frames.json``) that records, per frame,
+  the key of everything its output depends on (sources, options, frame).  A frame whose file
+  is there with the same key is not built again: an interrupted render resumes, a changed
+  scene re-renders.
+* ``anim.gif``, ``anim.mp4``, ``anim.webm``: the frames are rendered to PNGs in a folder beside
+  the video (``anim.mp4.frames/``, with its own manifest, so a video resumes too) and put
+  together by :mod:`procc.video` when all are there.
+
+Frames are installed one by one (each frame's outputs all or nothing); a video only when all
+its frames are done.  Memory: one frame's scene at a time.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import json
+import os
+import re
+from dataclasses import dataclass
+from typing import Any, Callable, Sequence
+
+from procc import files, formats, progress
+from procc.errors import ProcError
+from procc.settings import Options
+
+VIDEO_EXTENSIONS = ("gif", "mp4", "webm")
+MANIFEST = ".procc-frames.json"
+_PATTERN = re.compile(r"%(0?[1-9]?)d")
+_ANY_PERCENT = re.compile(r"%(?!%)")
+
+
+def is_video(path: str) -> bool:
+    return formats.extension(path) in VIDEO_EXTENSIONS
+
+
+def is_pattern(path: str) -> bool:
+    """``f%04d.png``: exactly one ``%d`` (``%%`` is a literal percent sign)."""
+    return len(_PATTERN.findall(path.replace("%%", ""))) >= 1
+
+
+def check_pattern(path: str) -> None:
+    text = path.replace("%%", "")
+    found = _PATTERN.findall(text)
+    others = len(_ANY_PERCENT.findall(text)) - len(found)
+    if len(found) != 1 or others:
+        raise ProcError(f"bad frame pattern {path!r}: use one %d, like frames/f%04d.png",
+                        hint="write a literal percent sign as %%")
+
+
+def frame_path(pattern: str, k: int) -> str:
+    return pattern % k
+
+
+@dataclass(frozen=True)
+class Frames:
+    """Which frames to make: ``first`` to ``last`` inclusive, of an animation of ``count``."""
+
+    count: int
+    fps: float
+    first: int = 0
+    last: int | None = None
+
+    @property
+    def numbers(self) -> range:
+        last = self.count - 1 if self.last is None else min(self.last, self.count - 1)
+        return range(self.first, last + 1)
+
+
+def parse_range(text: str) -> tuple[int | None, int, int | None]:
+    """``--frames`` as ``N`` (count, None, None) or ``A..B`` (None, A, B)."""
+    m = re.fullmatch(r"\s*(\d+)\s*", text)
+    if m:
+        n = int(m.group(1))
+        if n < 1:
+            raise ValueError("--frames needs at least 1 frame")
+        return n, 0, None
+    m = re.fullmatch(r"\s*(\d+)\s*\.\.\s*(\d+)\s*", text)
+    if not m:
+        raise ValueError(f"--frames takes a count (48) or a range of frames (10..20), "
+                         f"not {text!r}")
+    a, b = int(m.group(1)), int(m.group(2))
+    if b < a:
+        raise ValueError(f"--frames {a}..{b}: the last frame is before the first")
+    return None, a, b
+
+
+# ---- keys and the manifest --------------------------------------------------------------------
+
+def scene_key(sources: dict[str, str], options: Options, extra: Sequence[Any] = ()) -> str:
+    """A digest of everything a frame's output depends on but the frame number: the program's
+    sources, the options that change the output and ``extra`` (renderer, output format)."""
+    from procc import __version__
+    h = hashlib.sha256(f"procc {__version__}\n".encode())
+    for path in sorted(sources):
+        h.update(f"{path}\n{len(sources[path])}\n".encode())
+        h.update(sources[path].encode("utf-8", "surrogatepass"))
+    fields = {f.name: getattr(options, f.name) for f in dataclasses.fields(options)
+              if f.name not in ("frame", "session", "progress", "check_only", "max_seconds")}
+    h.update(repr(sorted((k, repr(v)) for k, v in fields.items())).encode())
+    h.update(repr(list(extra)).encode())
+    return h.hexdigest()
+
+
+class Manifest:
+    """``.procc-frames.json`` in a folder of frames: frame number -> (file, key)."""
+
+    def __init__(self, folder: str) -> None:
+        self.path = os.path.join(folder or ".", MANIFEST)
+        self.entries: dict[str, dict[str, str]] = {}
+        try:
+            with open(self.path, encoding="utf-8") as f:
+                data = json.load(f)
+            if isinstance(data, dict) and isinstance(data.get("frames"), dict):
+                self.entries = {str(k): v for k, v in data["frames"].items()
+                                if isinstance(v, dict)}
+        except (OSError, ValueError):
+            self.entries = {}
+
+    def done(self, k: int, files_: Sequence[str], key: str) -> bool:
+        e = self.entries.get(str(k))
+        return (e is not None and e.get("key") == key and e.get("files") == list(files_)
+                and all(os.path.isfile(p) for p in files_))
+
+    def record(self, k: int, files_: Sequence[str], key: str) -> None:
+        self.entries[str(k)] = {"files": list(files_), "key": key}
+        data = json.dumps({"procc": "frames", "frames": self.entries}, indent=1, sort_keys=True)
+        files.write_bytes(self.path, data.encode())
+
+
+# ---- the frame loop ---------------------------------------------------------------------------
+
+#: write_frame(options of the frame, {output pattern: path of this frame}) -> None
+FrameWriter = Callable[[Options, dict[str, str]], None]
+
+
+def run(outputs: Sequence[str], options: Options, frames: Frames,
+        sources: dict[str, str], write_frame: FrameWriter, extra: Sequence[Any] = (),
+        stills_of: Callable[[str], str] | None = None) -> list[str]:
+    """Make ``frames`` for ``outputs`` (patterns and videos), skipping the frames the manifests
+    say are done; then assemble the videos.  Returns the files written or kept."""
+    from procc import video
+    for out in outputs:
+        if is_video(out):
+            continue
+        check_pattern(out)
+    per_frame: dict[str, str] = {}       # output -> pattern of its frames
+    for out in outputs:
+        per_frame[out] = (os.path.join(out + ".frames", "frame%05d.png") if is_video(out)
+                          else out)
+    folders = {os.path.dirname(os.path.abspath(p)) for p in per_frame.values()}
+    for folder in folders:
+        os.makedirs(folder, exist_ok=True)
+    manifests = {folder: Manifest(folder) for folder in folders}
+    key = scene_key(sources, options, [*extra, *sorted(per_frame.values())])
+    session: dict[str, Any] = {}
+    written: list[str] = []
+    numbers = frames.numbers
+    with progress.Progress(f"frames 0/{len(numbers)}", max(len(numbers), 1)) as bar:
+        for i, k in enumerate(numbers):
+            paths = {out: frame_path(pat, k) for out, pat in per_frame.items()}
+            todo = {out: p for out, p in paths.items()
+                    if not manifests[os.path.dirname(os.path.abspath(p))].done(
+                        k, [p], f"{key}:{k}")}
+            if todo:
+                opts = dataclasses.replace(options, frame=k, frames=frames.count,
+                                           fps=frames.fps, session=session)
+                write_frame(opts, todo)
+                for p in todo.values():
+                    manifests[os.path.dirname(os.path.abspath(p))].record(k, [p], f"{key}:{k}")
+            written.extend(paths.values())
+            bar.label = f"frames {i + 1}/{len(numbers)}"
+            bar.update(i + 1)
+    for out, pat in per_frame.items():
+        if is_video(out):
+            video.assemble([frame_path(pat, k) for k in numbers], frames.fps, out)
+            written.append(out)
+    return written

@@ -1,0 +1,170 @@
+"""Animations through the command line: `frames`/`fps`, the names `frame` and `time`, frame
+patterns with a manifest that resumes, one simulation run for all frames, and the errors."""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+from pathlib import Path
+
+import pytest
+
+from conftest import ProcFile, run_procc
+
+GROW = """\
+scene { frames 4  fps 2 }
+lsystem plant {
+  axiom F
+  iterations frame
+  rules { F -> F[+F]F[-F]F }
+}
+place plant
+place sphere(0.25) at keys(time, [0, 1.5], [[-3, 0, 0], [3, 0, 0]], "in_out")
+"""
+
+BALL = """\
+scene { frames 25  fps 10 }
+particles ball {
+  emitter point([0, 5, 0]) { count 1  velocity [1, 0, 0]  lifetime 100 }
+  force gravity [0, -9.81, 0]
+  collide plane([0, 1, 0], 0) { restitution 1 }
+  integrator rk4  dt 1/100
+  render spheres(radius: 0.1)
+}
+place ball
+"""
+
+
+def _stats(tmp_path: Path, name: str, *extra: str) -> dict:
+    done = run_procc("stats", name, "--json", *extra, cwd=tmp_path)
+    assert done.returncode == 0, done.stderr
+    data = json.loads(done.stdout)
+    return {o["name"]: o for o in data["objects"] + data["solids"]}
+
+
+def test_iterations_frame_gives_derivation_step_k_at_frame_k(proc_file: ProcFile,
+                                                            tmp_path: Path) -> None:
+    proc_file(GROW, name="grow.proc")
+    for k in range(4):
+        s = _stats(tmp_path, "grow.proc", "--frame", str(k))
+        assert s["plant"]["iterations"] == k
+        assert s["plant"]["segments"] == 5 ** k
+
+
+def test_keys_move_an_object_with_time(proc_file: ProcFile, tmp_path: Path) -> None:
+    proc_file(GROW, name="grow.proc")
+    xs = []
+    for k in range(4):
+        s = _stats(tmp_path, "grow.proc", "--frame", str(k))
+        box = next(v["bbox"] for n, v in s.items() if n.startswith("sphere"))
+        xs.append(round((box[0][0] + box[1][0]) / 2, 6))
+    ease = [u * u * (3 - 2 * u) for u in (0.0, 0.5 / 1.5, 1.0 / 1.5, 1.0)]
+    assert xs == [round(-3 + 6 * e, 6) for e in ease]
+
+
+def _ball(tmp_path: Path, k: int) -> tuple[float, float]:
+    done = run_procc("dump", "ball.proc", "--stage", "state", "--object", "ball", "--frame",
+                     str(k), cwd=tmp_path)
+    assert done.returncode == 0, done.stderr
+    state = json.loads(done.stdout.splitlines()[0])
+    return state["position"][0], state["position"][1]
+
+
+def test_a_dropped_ball_at_frame_k_is_at_the_exact_bounce(proc_file: ProcFile,
+                                                          tmp_path: Path) -> None:
+    proc_file(BALL, name="ball.proc")
+    g, t0 = 9.81, math.sqrt(10 / 9.81)           # it meets the ground at t0
+    for k in (3, 10, 15, 20):
+        t = k / 10
+        tau = t - t0
+        y = 5 - g * t * t / 2 if t < t0 else g * t0 * tau - g * tau * tau / 2
+        x, got = _ball(tmp_path, k)
+        assert x == pytest.approx(t, abs=1e-12)
+        assert got == pytest.approx(y, abs=1e-9)
+
+
+def test_a_simulation_runs_once_for_all_frames(proc_file: ProcFile, tmp_path: Path,
+                                               monkeypatch: pytest.MonkeyPatch) -> None:
+    from procc import cli
+    from procc.compiler.kernels import particles
+    steps = [0]
+    real = particles.Simulation._advance
+
+    def counted(self: particles.Simulation, t: float) -> None:
+        steps[0] += 1
+        real(self, t)
+    monkeypatch.setattr(particles.Simulation, "_advance", counted)
+    proc_file(BALL, name="ball.proc")
+    monkeypatch.chdir(tmp_path)
+    assert cli.main(["ball.proc", "-o", "out/b%02d.pov", "-q"]) == 0
+    assert sorted(os.listdir(tmp_path / "out")) == sorted(
+        [f"b{k:02d}.pov" for k in range(25)] + [".procc-frames.json"])
+    assert steps[0] == 240                # to t = 2.4 s at dt 1/100, not 10 + 20 + … + 240
+
+
+def test_frames_resume_and_a_changed_scene_renders_again(proc_file: ProcFile,
+                                                         tmp_path: Path) -> None:
+    proc_file(GROW, name="grow.proc")
+    done = run_procc("grow.proc", "-o", "f/g%03d.pov", cwd=tmp_path)
+    assert done.returncode == 0, done.stderr
+    assert "wrote 4 frames f/g000.pov .. f/g003.pov" in done.stderr
+    files = [tmp_path / "f" / f"g{k:03d}.pov" for k in range(4)]
+    first = [os.stat(f).st_mtime_ns for f in files]
+    for f in files:                      # mark them: a frame built again loses the mark
+        f.write_text(f.read_text() + "// kept\n")
+    manifest = json.loads((tmp_path / "f" / ".procc-frames.json").read_text())
+    assert sorted(manifest["frames"]) == ["0", "1", "2", "3"]
+    assert run_procc("grow.proc", "-o", "f/g%03d.pov", cwd=tmp_path).returncode == 0
+    assert all(f.read_text().endswith("// kept\n") for f in files)
+    assert first[0] > 0
+    proc_file(GROW.replace("F -> F[+F]F[-F]F", "F -> F[+F]F"), name="grow.proc")
+    done = run_procc("grow.proc", "-o", "f/g%03d.pov", "--frames", "1..2", cwd=tmp_path)
+    assert done.returncode == 0, done.stderr
+    kept = [f.read_text().endswith("// kept\n") for f in files]
+    assert kept == [True, False, False, True]
+
+
+def test_a_still_of_one_frame(proc_file: ProcFile, tmp_path: Path) -> None:
+    proc_file(GROW, name="grow.proc")
+    done = run_procc("grow.proc", "-o", "two.pov", "--frame", "2", cwd=tmp_path)
+    assert done.returncode == 0, done.stderr
+    assert (tmp_path / "two.pov").is_file()
+
+
+@pytest.mark.parametrize("args, message", [
+    (["-o", "a.pov"], "is an animation of 4 frames: write it to a frame pattern"),
+    (["-o", "a.pov", "--frame", "4"], "grow.proc:1:9: error: frame 4 is past the animation's "
+                                      "last frame, 3"),
+    (["-o", "f%d%d.pov"], "bad frame pattern 'f%d%d.pov'"),
+    (["-o", "f%04d.pov", "--frame", "1"], "--frame 1 makes one still"),
+    (["-o", "f%04d.pov", "-o", "plain.pov"], "'plain.pov' is neither"),
+    (["-o", "f%04d.pov", "--frames", "9..12"], "the animation has frames 0 to 3"),
+    (["-o", "f%04d.pov", "--frames", "3..1"], "the last frame is before the first"),
+])
+def test_animation_errors(proc_file: ProcFile, tmp_path: Path, args: list[str],
+                          message: str) -> None:
+    proc_file(GROW, name="grow.proc")
+    done = run_procc("grow.proc", *args, cwd=tmp_path)
+    assert done.returncode == 1, done.stderr
+    assert message in done.stderr and "Traceback" not in done.stderr
+    assert not [p for p in tmp_path.rglob("*.pov")]
+
+
+def test_frames_and_fps_from_the_command_line(proc_file: ProcFile, tmp_path: Path) -> None:
+    proc_file(GROW, name="grow.proc")
+    done = run_procc("grow.proc", "-o", "f/g%d.pov", "--frames", "2", "--fps", "4",
+                     cwd=tmp_path)
+    assert done.returncode == 0, done.stderr
+    assert sorted(p.name for p in (tmp_path / "f").glob("*.pov")) == ["g0.pov", "g1.pov"]
+    s = _stats(tmp_path, "grow.proc", "--frame", "1", "--fps", "4")
+    box = next(v["bbox"] for n, v in s.items() if n.startswith("sphere"))
+    u = 0.25 / 1.5
+    assert (box[0][0] + box[1][0]) / 2 == pytest.approx(-3 + 6 * u * u * (3 - 2 * u))
+
+
+def test_a_bad_frames_value_is_located(proc_file: ProcFile, tmp_path: Path) -> None:
+    proc_file("scene { frames 0 }\nplace sphere(1)\n", name="bad.proc")
+    done = run_procc("check", "bad.proc", cwd=tmp_path)
+    assert done.returncode == 1
+    assert "bad.proc:1:16: error: 'frames' must be ≥ 1, got 0" in done.stderr

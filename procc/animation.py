@@ -112,28 +112,27 @@ def scene_key(sources: dict[str, str], options: Options, extra: Sequence[Any] = 
 
 
 class Manifest:
-    """``.procc-frames.json`` in a folder of frames: frame number -> (file, key)."""
+    """``.procc-frames.json`` in a folder of frames: for each frame file of the folder, the key
+    of what it was made from."""
 
     def __init__(self, folder: str) -> None:
-        self.path = os.path.join(folder or ".", MANIFEST)
-        self.entries: dict[str, dict[str, str]] = {}
+        self.folder = folder or "."
+        self.path = os.path.join(self.folder, MANIFEST)
+        self.entries: dict[str, str] = {}
         try:
             with open(self.path, encoding="utf-8") as f:
                 data = json.load(f)
-            if isinstance(data, dict) and isinstance(data.get("frames"), dict):
-                self.entries = {str(k): v for k, v in data["frames"].items()
-                                if isinstance(v, dict)}
+            if isinstance(data, dict) and isinstance(data.get("files"), dict):
+                self.entries = {str(k): str(v) for k, v in data["files"].items()}
         except (OSError, ValueError):
             self.entries = {}
 
-    def done(self, k: int, files_: Sequence[str], key: str) -> bool:
-        e = self.entries.get(str(k))
-        return (e is not None and e.get("key") == key and e.get("files") == list(files_)
-                and all(os.path.isfile(p) for p in files_))
+    def done(self, path: str, key: str) -> bool:
+        return self.entries.get(os.path.basename(path)) == key and os.path.isfile(path)
 
-    def record(self, k: int, files_: Sequence[str], key: str) -> None:
-        self.entries[str(k)] = {"files": list(files_), "key": key}
-        data = json.dumps({"procc": "frames", "frames": self.entries}, indent=1, sort_keys=True)
+    def record(self, path: str, key: str) -> None:
+        self.entries[os.path.basename(path)] = key
+        data = json.dumps({"procc": "frames", "files": self.entries}, indent=1, sort_keys=True)
         files.write_bytes(self.path, data.encode())
 
 
@@ -141,6 +140,10 @@ class Manifest:
 
 #: write_frame(options of the frame, {output pattern: path of this frame}) -> None
 FrameWriter = Callable[[Options, dict[str, str]], None]
+
+
+def _manifest(manifests: dict[str, Manifest], path: str) -> Manifest:
+    return manifests[os.path.dirname(os.path.abspath(path))]
 
 
 def run(outputs: Sequence[str], options: Options, frames: Frames,
@@ -154,29 +157,30 @@ def run(outputs: Sequence[str], options: Options, frames: Frames,
             continue
         check_pattern(out)
     per_frame: dict[str, str] = {}       # output -> pattern of its frames
-    for out in outputs:
-        per_frame[out] = (os.path.join(out + ".frames", "frame%05d.png") if is_video(out)
+    videos = [out for out in outputs if is_video(out)]
+    for out in outputs:                  # the videos of a run share one folder of frames
+        per_frame[out] = (os.path.join(videos[0] + ".frames", "frame%05d.png") if is_video(out)
                           else out)
     folders = {os.path.dirname(os.path.abspath(p)) for p in per_frame.values()}
     for folder in folders:
         os.makedirs(folder, exist_ok=True)
     manifests = {folder: Manifest(folder) for folder in folders}
-    key = scene_key(sources, options, [*extra, *sorted(per_frame.values())])
+    key = scene_key(sources, options, extra)
     session: dict[str, Any] = {}
     written: list[str] = []
     numbers = frames.numbers
     with progress.Progress(f"frames 0/{len(numbers)}", max(len(numbers), 1)) as bar:
         for i, k in enumerate(numbers):
-            paths = {out: frame_path(pat, k) for out, pat in per_frame.items()}
+            paths = {pat: frame_path(pat, k) for pat in dict.fromkeys(per_frame.values())}
             todo = {out: p for out, p in paths.items()
-                    if not manifests[os.path.dirname(os.path.abspath(p))].done(
-                        k, [p], f"{key}:{k}")}
+                    if not _manifest(manifests, p).done(p, f"{key}:{k}")}
             if todo:
                 opts = dataclasses.replace(options, frame=k, frames=frames.count,
                                            fps=frames.fps, session=session)
-                write_frame(opts, todo)
+                with progress.pieces():
+                    write_frame(opts, todo)
                 for p in todo.values():
-                    manifests[os.path.dirname(os.path.abspath(p))].record(k, [p], f"{key}:{k}")
+                    _manifest(manifests, p).record(p, f"{key}:{k}")
             written.extend(paths.values())
             bar.label = f"frames {i + 1}/{len(numbers)}"
             bar.update(i + 1)

@@ -32,6 +32,7 @@ LOG_MIN = 0.5      # seconds: shorter stages are not logged
 LOG_EVERY = 10.0   # seconds between the lines of a long stage in a log
 
 _enabled: bool | None = None
+_pieces = False         # inside a run of many pieces (frames): their stages log nothing
 
 
 def set_enabled(flag: bool | None) -> None:
@@ -77,6 +78,8 @@ class Progress:
         self.total = max(float(total), 1e-12)
         self.stream = stream or sys.stderr
         self.mode = mode(self.stream)
+        if _pieces and self.mode == "log":
+            self.mode = "off"
         self.active = self.mode == "bar"
         self.start = time.monotonic()
         self.done = 0.0
@@ -132,6 +135,19 @@ class Progress:
             self.stream.flush()
         elif self.mode == "log" and kind is None and spent >= LOG_MIN:
             self._line(f"{self.label}: done in {_clock(spent)}")
+
+
+@contextlib.contextmanager
+def pieces() -> Iterator[None]:
+    """Work made of many like pieces (the frames of an animation), whose own progress is the
+    outer bar: inside, the pieces' stages write no log lines (bars on a terminal still show,
+    a simulation's among them)."""
+    global _pieces
+    old, _pieces = _pieces, True
+    try:
+        yield
+    finally:
+        _pieces = old
 
 
 @contextlib.contextmanager

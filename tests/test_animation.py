@@ -6,11 +6,13 @@ from __future__ import annotations
 import json
 import math
 import os
+import shutil
+import subprocess
 from pathlib import Path
 
 import pytest
 
-from conftest import ProcFile, run_procc
+from conftest import ProcFile, needs_povray, run_procc
 
 GROW = """\
 scene { frames 4  fps 2 }
@@ -114,7 +116,7 @@ def test_frames_resume_and_a_changed_scene_renders_again(proc_file: ProcFile,
     for f in files:                      # mark them: a frame built again loses the mark
         f.write_text(f.read_text() + "// kept\n")
     manifest = json.loads((tmp_path / "f" / ".procc-frames.json").read_text())
-    assert sorted(manifest["frames"]) == ["0", "1", "2", "3"]
+    assert sorted(manifest["files"]) == [f"g{k:03d}.pov" for k in range(4)]
     assert run_procc("grow.proc", "-o", "f/g%03d.pov", cwd=tmp_path).returncode == 0
     assert all(f.read_text().endswith("// kept\n") for f in files)
     assert first[0] > 0
@@ -168,3 +170,50 @@ def test_a_bad_frames_value_is_located(proc_file: ProcFile, tmp_path: Path) -> N
     done = run_procc("check", "bad.proc", cwd=tmp_path)
     assert done.returncode == 1
     assert "bad.proc:1:16: error: 'frames' must be ≥ 1, got 0" in done.stderr
+
+
+SMALL = """\
+scene {
+  camera { at [0, 1, -5]  look_at [0, 1, 0] }
+  frames 6  fps 12
+  size 64 x 48
+}
+place sphere(0.5) at [keys(time, [0, 5 / 12], [-1.5, 1.5]), 1, 0]
+"""
+
+
+@needs_povray
+@pytest.mark.skipif(shutil.which("ffmpeg") is None, reason="ffmpeg not installed")
+def test_a_gif_and_an_mp4_of_the_frames(proc_file: ProcFile, tmp_path: Path) -> None:
+    from PIL import Image
+    proc_file(SMALL, name="move.proc")
+    done = run_procc("move.proc", "-o", "m.gif", "-o", "m.mp4", "-q", cwd=tmp_path,
+                     timeout=300)
+    assert done.returncode == 0, done.stderr
+    frames = sorted((tmp_path / "m.gif.frames").glob("frame*.png"))
+    assert [f.name for f in frames] == [f"frame{k:05d}.png" for k in range(6)]
+    assert not (tmp_path / "m.mp4.frames").exists()     # the videos share one set of frames
+    with Image.open(tmp_path / "m.gif") as gif:
+        assert gif.n_frames == 6 and gif.size == (64, 48)
+        xs = []
+        for k in range(6):
+            gif.seek(k)
+            px = gif.convert("L").load()
+            ball = [x for x in range(64) if px[x, 24] < 190]      # darker than the sky
+            xs.append(sum(ball) / len(ball))
+    assert xs == sorted(xs) and xs[-1] - xs[0] > 25           # the ball moves to the right
+    probe = subprocess.run(["ffprobe", "-v", "error", "-count_frames", "-select_streams", "v:0",
+                            "-show_entries", "stream=nb_read_frames,avg_frame_rate,width,height",
+                            "-of", "json", str(tmp_path / "m.mp4")],
+                           capture_output=True, text=True, timeout=60)
+    stream = json.loads(probe.stdout)["streams"][0]
+    assert (stream["nb_read_frames"], stream["avg_frame_rate"]) == ("6", "12/1")
+    assert (stream["width"], stream["height"]) == (64, 48)
+    stamp = os.stat(frames[0]).st_mtime_ns
+    again = run_procc("move.proc", "-o", "m.gif", "-q", cwd=tmp_path, timeout=300)
+    assert again.returncode == 0 and os.stat(frames[0]).st_mtime_ns == stamp  # not rendered again
+
+
+def test_the_video_formats_are_one_list() -> None:
+    from procc import animation, video
+    assert tuple(k.lstrip(".") for k in video.VIDEO_FORMATS) == animation.VIDEO_EXTENSIONS

@@ -394,17 +394,24 @@ def build_cloth(ctx: GenContext) -> Built:
         n = spec.nx * spec.ny if spec.mesh_vertices is None else len(spec.mesh_vertices)
         colour = _cloth_colours(ctx.props, spec, n)[0]
         return ctx.stand_in(read_material(ctx, ctx.props, ents, f"{ctx.name}.cloth", colour))
-    frames = max(1, math.ceil(spec.duration / spec.dt - 1e-9))
-    with progress.Progress(f"simulate {ctx.name}", frames) as bar:
-        done = [0]
+    try:
+        run = cloth.ClothRun(spec, max_steps=ctx.options.max_steps)
+        stop = None
+        if ctx.frames > 1:   # an animation: run on to this frame's time, once for all frames
+            stop = min(run.frames, round(ctx.time / run.frame_time))
+            run = ctx.session(("cloth", run.frames, run.h), lambda: run,
+                              lambda old: old.done <= stop)
+        frames = run.frames
+        with progress.Progress(f"simulate {ctx.name}", max(
+                (run.frames if stop is None else stop) - run.done, 1)) as bar:
+            start = run.done
 
-        def tick(t: float, x: np.ndarray) -> None:
-            done[0] += 1
-            bar.update(done[0])
-        try:
-            res = cloth.simulate_cloth(spec, ctx.rng, on_step=tick, max_steps=ctx.options.max_steps)
-        except ValueError as err:
-            raise EvalError(f"cloth '{ctx.decl.name}': {err}", ctx.decl.name_span) from None
+            def tick(t: float, x: np.ndarray) -> None:
+                bar.update(run.done - start)
+            run.advance(stop, tick)
+        res = run.result()
+    except ValueError as err:
+        raise EvalError(f"cloth '{ctx.decl.name}': {err}", ctx.decl.name_span) from None
     colour, vertex_colours = _cloth_colours(ctx.props, spec, len(res.positions.reshape(-1, 3)))
     material = read_material(ctx, ctx.props, ents, f"{ctx.name}.cloth", colour)
     if material == f"{ctx.name}.cloth":
@@ -417,7 +424,7 @@ def build_cloth(ctx: GenContext) -> Built:
     stats = {
         "name": ctx.name, "kind": "cloth", "vertices": int(verts.shape[0]),
         "triangles": int(res.faces.shape[0]), "pinned": int(pinned),
-        "steps": int(frames * spec.substeps), "duration": float(res.time),
+        "steps": int(run.done * spec.substeps), "duration": float(res.time),
         "integrator": str(cloth.ClothIntegrator(spec.integrator).value),
         "max_stretch": float(res.max_stretch[-1]) if res.max_stretch.size else 0.0,
         "peak_stretch": float(res.max_stretch.max()) if res.max_stretch.size else 0.0,

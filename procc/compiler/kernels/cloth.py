@@ -1276,45 +1276,70 @@ def simulate_cloth(
     -------
     result : final positions, normals, faces and per-step diagnostics.
     """
-    try:
-        kind = ClothIntegrator(spec.integrator)
-    except ValueError:
-        valid = ", ".join(k.value for k in ClothIntegrator)
-        raise ValueError(f"unknown cloth integrator {spec.integrator!r}; expected one of {valid}") from None
-    model = ClothModel(spec)
-    frames = max(1, math.ceil(spec.duration / spec.dt - 1e-9))
-    sub = int(spec.substeps)
-    if frames * sub > max_steps:
-        raise ValueError(f"{frames * sub} cloth steps exceed max_steps={max_steps}")
-    h = spec.duration / frames / sub
-    st = _State(model.rest_positions(), np.zeros((model.n, 3)))
-    stretch = np.zeros(frames)
-    iters = np.zeros(frames, dtype=np.int64)
-    step = _STEPS[kind]
-    for f in range(frames):
-        for _ in range(sub):
-            iters[f] += step(model, st, h)
-            _post_step(model, st, h, (f + 1) * h * sub)
-        stretch[f] = model.max_strain(st.x)
-        if on_step is not None:
-            on_step((f + 1) * h * sub, st.x.reshape(model.ny, model.nx, 3))
-    if model.mesh_vertices is None:
-        u, v = unit3("u_axis", spec.u_axis), vec3("v_axis", spec.v_axis)
-        fallback = np.cross(u, v)
-        fallback = fallback / max(float(np.linalg.norm(fallback)), _TINY)
-    else:
-        fallback = np.array([0.0, 0.0, -1.0])  # vertices in no face: the default grid's normal
-    normals = vertex_normals(st.x, model.faces, fallback)
-    shape = (model.ny, model.nx, 3)
-    return ClothResult(
-        st.x.reshape(shape),
-        st.v.reshape(shape),
-        normals.reshape(shape),
-        model.faces,
-        stretch,
-        iters,
-        frames * sub * h,
-    )
+    run = ClothRun(spec, max_steps=max_steps)
+    run.advance(None, on_step)
+    return run.result()
+
+
+class ClothRun:
+    """A cloth simulation that can stop and go on: ``advance(k)`` runs on to frame step ``k``
+    (of ``frames``, each ``spec.duration / frames`` long) from where it stands and
+    ``result()`` is the state there, so an animation runs a cloth once for all its frames."""
+
+    def __init__(self, spec: ClothSpec, *, max_steps: int = 1_000_000) -> None:
+        try:
+            self.kind = ClothIntegrator(spec.integrator)
+        except ValueError:
+            valid = ", ".join(k.value for k in ClothIntegrator)
+            raise ValueError(f"unknown cloth integrator {spec.integrator!r}; expected one of "
+                             f"{valid}") from None
+        self.model = ClothModel(spec)
+        self.frames = max(1, math.ceil(spec.duration / spec.dt - 1e-9))
+        self.sub = int(spec.substeps)
+        if self.frames * self.sub > max_steps:
+            raise ValueError(f"{self.frames * self.sub} cloth steps exceed max_steps={max_steps}")
+        self.h = spec.duration / self.frames / self.sub
+        self.state = _State(self.model.rest_positions(), np.zeros((self.model.n, 3)))
+        self.stretch = np.zeros(self.frames)
+        self.iters = np.zeros(self.frames, dtype=np.int64)
+        self.done = 0                       # frame steps run so far
+
+    @property
+    def frame_time(self) -> float:
+        """The length of one frame step, in seconds."""
+        return self.h * self.sub
+
+    def advance(self, stop: int | None,
+                on_step: Callable[[float, FloatArray], None] | None = None) -> None:
+        model, st, h, sub = self.model, self.state, self.h, self.sub
+        stop = self.frames if stop is None else min(int(stop), self.frames)
+        if stop < self.done:
+            raise ValueError(f"the cloth is at step {self.done}; it cannot go back to {stop}")
+        step = _STEPS[self.kind]
+        for f in range(self.done, stop):
+            for _ in range(sub):
+                self.iters[f] += step(model, st, h)
+                _post_step(model, st, h, (f + 1) * h * sub)
+            self.stretch[f] = model.max_strain(st.x)
+            self.done = f + 1
+            if on_step is not None:
+                on_step((f + 1) * h * sub, st.x.reshape(model.ny, model.nx, 3))
+
+    def result(self) -> ClothResult:
+        model, st, spec = self.model, self.state, self.model.spec
+        if model.mesh_vertices is None:
+            u, v = unit3("u_axis", spec.u_axis), vec3("v_axis", spec.v_axis)
+            fallback = np.cross(u, v)
+            fallback = fallback / max(float(np.linalg.norm(fallback)), _TINY)
+        else:
+            fallback = np.array([0.0, 0.0, -1.0])  # vertices in no face: the default normal
+        normals = vertex_normals(st.x, model.faces, fallback)
+        shape = (model.ny, model.nx, 3)
+        # the diagnostics of the steps run so far (all of them at the end)
+        ran = max(self.done, 1)
+        return ClothResult(st.x.reshape(shape).copy(), st.v.reshape(shape).copy(),
+                           normals.reshape(shape), model.faces, self.stretch[:ran].copy(),
+                           self.iters[:ran].copy(), self.done * self.sub * self.h)
 
 
 def blown_up_strain(spec: ClothSpec) -> float:

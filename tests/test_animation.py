@@ -217,3 +217,51 @@ def test_a_gif_and_an_mp4_of_the_frames(proc_file: ProcFile, tmp_path: Path) -> 
 def test_the_video_formats_are_one_list() -> None:
     from procc import animation, video
     assert tuple(k.lstrip(".") for k in video.VIDEO_FORMATS) == animation.VIDEO_EXTENSIONS
+
+
+def test_a_declaration_without_the_clock_is_built_once(proc_file: ProcFile, tmp_path: Path,
+                                                       monkeypatch: pytest.MonkeyPatch) -> None:
+    """Over 5 frames: `still` (no frame or time anywhere it reaches) is built once; `swaying`
+    (through the let `sway`) and `grown` (an argument) every frame."""
+    from procc import cli
+    from procc.compiler.plugin import GENERATORS
+    built: list[str] = []
+    real = GENERATORS["lsystem"]
+
+    def counted(ctx):  # type: ignore[no-untyped-def]
+        if not ctx.checking:                    # (procc check runs every builder once too)
+            built.append(ctx.decl.name)
+        return real(ctx)
+    monkeypatch.setitem(GENERATORS, "lsystem", counted)
+    proc_file("""\
+scene { frames 5  fps 5 }
+let sway = 10 * sin(time * 90)
+let plain = 30
+lsystem still {
+  axiom F
+  iterations 2
+  angle plain
+  rules { F -> F[+F]F }
+}
+lsystem swaying {
+  axiom F
+  iterations 2
+  angle 20 + sway
+  rules { F -> F[+F]F }
+}
+lsystem grown(n = 1) {
+  axiom F
+  iterations n
+  rules { F -> F[+F]F }
+}
+place still
+place swaying at [2, 0, 0]
+place grown(n: frame) at [4, 0, 0]
+""", name="mix.proc")
+    monkeypatch.chdir(tmp_path)
+    assert cli.main(["mix.proc", "-o", "o/m%d.pov", "-q"]) == 0
+    assert built.count("still") == 1
+    assert built.count("swaying") == 5 and built.count("grown") == 5
+    texts = [(tmp_path / "o" / f"m{k}.pov").read_text() for k in range(5)]
+    stills = {t.split("#declare D_still", 1)[1].split("#declare", 1)[0] for t in texts}
+    assert len(stills) == 1 and "cylinder" in stills.pop()      # the same still each frame

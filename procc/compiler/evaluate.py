@@ -20,6 +20,7 @@ import numpy as np
 
 from procc import sandbox
 from procc.compiler import ir
+from procc.compiler.clock import ClockUse
 from procc.compiler.plugin import (GENERATORS, SHAPE_FUNCS, Built, GenContext,  # noqa: F401
                                    Unbuilt, generator)
 from procc.compiler.expr import CallValue, Symbol, Value, describe
@@ -57,6 +58,7 @@ class Evaluator:
         self.assets: dict[str, bytes] = {}          # files the compiler made (image maps)
         self.asset_names: set[str] = set()          # every asset name handed out
         self.repeat_count = 0
+        self.clock_use = ClockUse()
         self._predicted = False                     # inside a repeat whose total was foreseen
         self._here: tuple[str, ...] = ("unplaced",)   # the statement a shape function serves
 
@@ -379,8 +381,12 @@ class Evaluator:
         if builder is None:
             article = "an" if decl.kind[0] in "aeiou" else "a"
             raise EvalError(f"'{decl.name}' is {article} {decl.kind}, which cannot be placed", span)
+        kept = self._kept(inst, key)
+        if kept is not None:
+            return kept
         self.building.add(key)
         before = set(self.materials)
+        assets_before = set(self.assets)
         try:
             ctx = self.gen_context(inst)
             try:
@@ -406,11 +412,34 @@ class Evaluator:
         else:
             built.stats.setdefault("name", key)
             built.stats.setdefault("kind", decl.kind)
+        self._declare(key, built)
+        session = self.options.session
+        if session is not None and not self.options.check_only and not ctx.reads_clock \
+                and not self.clock_use.declaration(decl, inst.ref.scope):
+            session[("built", key)] = (
+                built, {m: self.materials[m] for m in set(self.materials) - before},
+                {a: self.assets[a] for a in set(self.assets) - assets_before})
+        return key
+
+    def _declare(self, key: str, built: Built) -> None:
         self.built[key] = built
         # The declaration is bare geometry; its default material travels with each placement,
         # so `place x material m` can repaint it.
         self.declarations[key] = ir.Placed(built.placed.shape, built.placed.transform, None,
                                            built.placed.name, built.placed.origin)
+
+    def _kept(self, inst: DeclInstance, key: str) -> str | None:
+        """An animation's later frame: the build of a declaration that does not depend on the
+        clock (compiler/clock.py), with its materials and assets, kept from an earlier frame."""
+        session = self.options.session
+        kept = session.get(("built", key)) if session is not None else None
+        if kept is None or self.options.check_only:
+            return None
+        built, materials, assets = kept
+        self.materials.update(materials)
+        self.assets.update(assets)
+        self.asset_names.update(assets)
+        self._declare(key, built)
         return key
 
     def gen_context(self, inst: DeclInstance) -> GenContext:

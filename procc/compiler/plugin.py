@@ -66,6 +66,7 @@ class GenContext:
     props: Props
 
     def __post_init__(self) -> None:
+        self.reads_clock = False        # the builder asked for the frame: rebuilt every frame
         kind = KINDS[self.decl.kind]
         self.props.symbolic = SYMBOLIC | kind.symbolic
         self.props.defaults = kind.defaults
@@ -118,11 +119,13 @@ class GenContext:
     @property
     def frame(self) -> int:
         """The frame this build shows (0 in a still)."""
+        self.reads_clock = True
         return int(self.ev.timeline["frame"])
 
     @property
     def frames(self) -> int:
         """The animation's frame count (1: a still)."""
+        self.reads_clock = True
         return int(self.ev.timeline["frames"])
 
     @property

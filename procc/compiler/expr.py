@@ -346,13 +346,17 @@ CLOCK_NAMES = ("frame", "time")
 CONSTANTS: dict[str, float] = {"pi": math.pi, "tau": math.tau, "e": math.e, "phi": (1 + 5 ** 0.5) / 2}
 
 
-def _hex_color(text: str, span: SourceSpan) -> np.ndarray:
-    h = text.lstrip("#")
+def hex_color(text: str, span: SourceSpan) -> np.ndarray:
+    """``"#1a2b3c"`` (or ``"#abc"``), an sRGB colour as web pages and paint programs write it,
+    as the linear [r, g, b] procc computes with (POV-Ray's ``assumed_gamma 1.0``): each
+    channel through the sRGB transfer function (IEC 61966-2-1)."""
+    h = text[1:] if text.startswith("#") else text
     if len(h) == 3:
         h = "".join(c * 2 for c in h)
     if len(h) != 6 or any(c not in "0123456789abcdefABCDEF" for c in h):
         raise EvalError(f"bad colour {text!r}: expected \"#rrggbb\" or \"#rgb\"", span)
-    return np.array([int(h[i:i + 2], 16) / 255.0 for i in (0, 2, 4)])
+    c = np.array([int(h[i:i + 2], 16) / 255.0 for i in (0, 2, 4)])
+    return np.where(c <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4)
 
 
 # ---- the compiler ------------------------------------------------------------------------------
@@ -425,7 +429,7 @@ class ExprCompiler:
         return lambda ctx: v
 
     def c_Rgb(self, e: ast.Rgb) -> Compiled:
-        v = _hex_color(e.hex, e.span)
+        v = hex_color(e.hex, e.span)
         return lambda ctx: v
 
     def c_Name(self, e: ast.Name) -> Compiled:

@@ -8,7 +8,8 @@ from typing import Any, Iterable, Mapping
 import numpy as np
 
 from procc.dsl import ast
-from procc.compiler.expr import Ctx, ExprCompiler, Resolver, Symbol, Value, describe
+from procc.compiler.expr import (Ctx, ExprCompiler, Resolver, Symbol, Value, describe,
+                                 hex_color)
 from procc.compiler.schema import SYMBOLIC
 from procc.errors import EvalError, SourceSpan
 
@@ -118,6 +119,11 @@ class Props:
         return as_vec(v, it.args[0].value.span, key, size)
 
     def color(self, key: str, default: Iterable[float] | None = None) -> tuple[float, float, float]:
+        """A linear colour: ``[r, g, b]`` in 0..1, or an sRGB hex string ``"#1a2b3c"``."""
+        got = self.first(key)
+        if got is not None and isinstance(got[0], str):
+            c = hex_color(got[0], got[1].args[0].value.span)
+            return (float(c[0]), float(c[1]), float(c[2]))
         v = self.vec(key, default, 3)
         return (float(v[0]), float(v[1]), float(v[2]))
 

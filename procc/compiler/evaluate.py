@@ -21,7 +21,7 @@ import numpy as np
 from procc import sandbox
 from procc.compiler import ir
 from procc.compiler.clock import ClockUse
-from procc.compiler.plugin import (GENERATORS, SHAPE_FUNCS, Built, GenContext,  # noqa: F401
+from procc.compiler.plugin import (EVALUATING, GENERATORS, SHAPE_FUNCS, Built, GenContext,  # noqa: F401
                                    Unbuilt, generator)
 from procc.compiler.expr import CallValue, Symbol, Value, describe
 from procc.compiler.props import Props, as_float, as_vec
@@ -76,8 +76,12 @@ class Evaluator:
         """The scene.  In check mode an error stops only its own top-level statement or
         declaration: every one is evaluated and the errors are raised together.  Under
         --sandbox, files are read only from the scene's folder and the stdlib."""
-        with sandbox.confined(self.program.sandbox_root):
-            return self._run()
+        token = EVALUATING.set(self)
+        try:
+            with sandbox.confined(self.program.sandbox_root):
+                return self._run()
+        finally:
+            EVALUATING.reset(token)
 
     def _run(self) -> ir.Scene:
         self.errors: list[ProcError] = []

@@ -11,6 +11,7 @@ lazy (see compiler/generators/__init__.py): a lookup imports the module that reg
 
 from __future__ import annotations
 
+import contextvars
 import re
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any, Callable
@@ -39,6 +40,11 @@ class Built:
     stats: dict[str, Any] = field(default_factory=dict)
     extra: dict[str, Any] = field(default_factory=dict)   # e.g. the derived word, for `dump`
 
+
+#: The evaluator of the scene being built (set by Evaluator.run): what an expression function
+#: that needs a built object, such as height(terrain, x, z), builds it with.
+EVALUATING: contextvars.ContextVar["Evaluator | None"] = contextvars.ContextVar(
+    "procc_evaluating", default=None)
 
 Builder = Callable[["GenContext"], Built]
 GENERATORS: dict[str, Builder] = LazyTable("kinds")     # filled by the gen_* modules

@@ -283,6 +283,55 @@ def _basis_hook(compiler: ExprCompiler, e: ast.Call, args: list[Compiled],
     return run
 
 
+def _ground_hook(compiler: ExprCompiler, e: ast.Call, args: list[Compiled],
+                 kwargs: list[tuple[str, Compiled]]) -> Compiled:
+    """``height(T, x, z)``: the height of terrain T at (x, z); ``normal(T, x, z)``: its unit
+    normal there, both in the terrain's own frame (the scene's when it is placed as it is).
+    x and z may be per-instance values (``repeat``, a `place … count`).  T is built (once) for
+    it; in check mode, where nothing is built, the height is 0 and the normal straight up."""
+    name = e.name.dotted
+    if len(args) != 3 or kwargs or not isinstance(e.args[0], ast.Name):
+        raise EvalError(f"{name} takes a terrain and a point on the ground: "
+                        f"{name}(valley, x, z)", e.span)
+    target, span = e.args[0], e.span
+    x_fn, z_fn = args[1], args[2]
+
+    def sampler() -> TerrainSampler | None:
+        from procc.compiler.plugin import EVALUATING
+        from procc.compiler.scope import DeclRef
+        ev = EVALUATING.get()
+        ref = compiler.resolver.lookup(target.parts, target.span)
+        if not isinstance(ref, DeclRef) or ref.decl.kind != "terrain":
+            what = f"the {ref.decl.kind} '{ref.decl.name}'" if isinstance(ref, DeclRef) \
+                else describe(ref)
+            raise EvalError(f"{name}() takes a terrain declaration, not {what}", target.span)
+        if ev is None or ev.options.check_only:
+            return None
+        key = ev.build(ref.call_value([], {}, target.span), target.span)
+        return ev.built[key].extra.get("sampler")
+
+    def run(ctx: Ctx) -> Value:
+        s = sampler()
+        x, z = (np.asarray(_num_arg(f(ctx), span), dtype=float) for f in (x_fn, z_fn))
+        if name == "height":
+            return _result(s.height(x, z) if s is not None else np.zeros(np.broadcast(x, z).shape))
+        shape = np.broadcast(x, z).shape
+        if s is None:
+            return _result(np.broadcast_to(np.array([0.0, 1.0, 0.0]), shape + (3,)).copy())
+        d = 1e-3 * min(s.size[0], s.size[2])
+        gx = (s.height(x + d, z) - s.height(x - d, z)) / (2 * d)
+        gz = (s.height(x, z + d) - s.height(x, z - d)) / (2 * d)
+        n = np.stack([-gx, np.ones(shape), -gz], axis=-1)
+        return _result(n / np.linalg.norm(n, axis=-1, keepdims=True))
+    return run
+
+
+def _num_arg(v: Value, span: SourceSpan) -> Value:
+    if isinstance(v, (int, float, np.floating)) or (isinstance(v, np.ndarray) and v.ndim <= 1):
+        return v
+    raise EvalError(f"expected a coordinate (a number), got {describe(v)}", span)
+
+
 def _resample(h: np.ndarray, n: int) -> np.ndarray:
     """Bilinear resampling of a square (m, m) grid to (n, n), corners kept."""
     m = h.shape[0]
@@ -390,6 +439,8 @@ def _register() -> None:
     for name in ("diamond_square", "midpoint_displacement"):
         EXTERNAL_FUNCS[name] = _grid_hook
     EXTERNAL_FUNCS["midpoint1d"] = _profile_hook
+    EXTERNAL_FUNCS["height"] = _ground_hook
+    EXTERNAL_FUNCS["normal"] = _ground_hook
     # bare `perlin` / `simplex` as a function argument: `fbm(simplex, octaves: 6)`
     SYMBOL_FUNCS.update(_BASES)
 

@@ -508,6 +508,8 @@ def cmd_stats(args: argparse.Namespace, opts: Options, sources: dict[str, str]) 
             print(f"{sol['name']} (solid): {rest}")
     if not report["objects"] and not report["solids"]:
         print("nothing placed in this scene")
+    elif report["bbox"] is not None:
+        print(f"scene: {len(report['placements'])} placed, world bbox {_short(report['bbox'])}")
     return 0
 
 

@@ -90,8 +90,19 @@ def scene_stats(scene: ir.Scene, solids: bool = True) -> dict[str, Any]:
                 m = _mesh(scene, ir.Placed(ir.Ref(obj["name"])))
                 if m.pop("meshed"):
                     obj.update({k: v for k, v in m.items() if k not in ("bbox", "surface_area")})
+    from procc.compiler.framing import placed_boxes
+    boxes = placed_boxes(scene)
+    placements = [{"name": o.name or f"{type(o.shape).__name__.lower()}#{k + 1}",
+                   "bbox": None if b is None else [_clean(list(map(float, b[0]))),
+                                                   _clean(list(map(float, b[1])))]}
+                  for k, (o, b) in enumerate(zip(scene.objects, boxes))]
+    known = [b for b in boxes if b is not None]
+    whole = [_clean([float(x) for x in np.min([b[0] for b in known], axis=0)]),
+             _clean([float(x) for x in np.max([b[1] for b in known], axis=0)])] if known else None
     return {
         "source": scene.source,
+        "bbox": whole,
+        "placements": placements,
         "objects": objects,
         "solids": solid_stats(scene) if solids else [],
         "placed": len(scene.objects),

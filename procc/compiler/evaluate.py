@@ -19,7 +19,7 @@ from typing import Any, Callable, Iterator
 import numpy as np
 
 from procc import sandbox
-from procc.compiler import ir
+from procc.compiler import framing, ir
 from procc.compiler.clock import ClockUse
 from procc.compiler.plugin import (EVALUATING, GENERATORS, SHAPE_FUNCS, Built, GenContext,  # noqa: F401
                                    Unbuilt, generator)
@@ -97,6 +97,7 @@ class Evaluator:
                            self.options.seed, {})
         settings = self.guard(self.scene_settings) or {}
         settings.update(self.timeline)
+        fit = settings.pop("fit", None)
         if self.options.check_only:
             names = block_names(self.main.module.statements)     # once, not per statement
             objects = [o for s in self.main.module.statements
@@ -105,6 +106,10 @@ class Evaluator:
                        or ()]
         else:
             objects = list(self.statements(self.main.module.statements, self.main))
+        if fit is not None and not self.options.check_only:
+            lo, hi = framing.world_box(tuple(objects), self.declarations, fit.target, fit.span,
+                                       self.options.max_triangles)
+            settings["camera"] = framing.fit_camera(fit, lo, hi, settings.get("size", (640, 480)))
         if self.errors:
             raise ProcErrors(self.errors)
         stats = tuple(b.stats for b in self.built.values() if b.stats)
@@ -157,7 +162,10 @@ class Evaluator:
         p = Props(blocks[0].body if blocks else None, self.main, rng)
         out: dict[str, Any] = {}
         cam = p.item("camera")
-        if cam is not None:
+        if cam is not None and cam.block is not None and any(
+                isinstance(e, ast.Item) and e.key == "fit" for e in cam.block.entries):
+            out["fit"] = self.camera_fit(Props(cam.block, self.main, rng, cam.span), cam.span)
+        elif cam is not None:
             c = Props(cam.block, self.main, rng, cam.span)
             out["camera"] = ir.Camera(tuple(float(x) for x in c.vec("at", (0, 2, -10))),
                                       tuple(float(x) for x in c.vec("look_at", (0, 0, 0))),
@@ -197,6 +205,37 @@ class Evaluator:
         out["antialias"] = p.num("antialias", 0.3, lo=0.0, hi=3.0)
         out["quality"] = self.options.quality or p.int("quality", 9, lo=0, hi=11)
         return out
+
+    def camera_fit(self, c: Props, span: SourceSpan) -> framing.Fit:
+        """``camera { fit NAME  view iso | from V  margin M  angle A }``."""
+        got = c.first("fit", symbolic=True)
+        assert got is not None
+        v, it = got
+        if isinstance(v, DeclRef):
+            target = v.qualified
+        elif isinstance(v, Symbol):
+            target = v.name
+        else:
+            raise EvalError(f"fit takes the name of a placed object or the word scene, got "
+                            f"{describe(v)}", it.args[0].value.span)
+        if c.has("from") and c.has("view"):
+            raise EvalError("give the camera a view or a from direction, not both",
+                            c.item("from").span)
+        if c.has("view"):
+            direction = framing.VIEWS[c.sym("view", None, tuple(framing.VIEWS))]
+        elif c.has("from"):
+            direction = tuple(float(x) for x in c.vec("from"))
+        elif c.has("at"):
+            direction = tuple(float(x) for x in c.vec("at"))
+        else:
+            direction = framing.DEFAULT_DIRECTION
+        if c.has("look_at"):
+            raise EvalError("a fitted camera looks at the centre of what it fits: leave out "
+                            "look_at", c.item("look_at").span)
+        return framing.Fit(target, direction,  # type: ignore[arg-type]
+                           c.num("margin", framing.DEFAULT_MARGIN, lo=0.0, hi=10.0),
+                           c.num("angle", 40.0, lo=1e-3, hi=179.0),
+                           c.boolean("orthographic", False), span)
 
     def default_ground(self) -> str:
         self.materials.setdefault("ground", ir.Material("ground", color=(0.55, 0.5, 0.42)))

@@ -18,7 +18,8 @@ _FINISH = ["color", "transmit", "filter", "ambient", "diffuse", "specular", "rou
            "reflection", "metallic", "ior", "translucency", "emission", "image", "bumps", "scale"]
 MATERIAL: Schema = {k: None for k in _FINISH}
 
-CAMERA: Schema = {"at": None, "look_at": None, "angle": None, "orthographic": None}
+CAMERA: Schema = {"at": None, "look_at": None, "angle": None, "orthographic": None,
+                  "fit": None, "view": None, "from": None, "margin": None}
 LIGHT: Schema = {"at": None, "color": None, "shadows": None, "area": None}
 SCENE: Schema = {
     "camera": CAMERA, "light": LIGHT, "sky": None, "ground": {"material": None},
@@ -26,8 +27,9 @@ SCENE: Schema = {
 }
 
 #: Option-word properties outside generator blocks: the scene's `ground` and `material`, a
-#: light's `area`, a place's `texture`, a material's `image`.
-SYMBOLIC: frozenset[str] = frozenset({"ground", "material", "area", "texture", "image"})
+#: light's `area`, a place's `texture`, a material's `image`, a camera's `fit` and `view`.
+SYMBOLIC: frozenset[str] = frozenset({"ground", "material", "area", "texture", "image", "fit",
+                                      "view"})
 
 
 @dataclass(frozen=True)

@@ -6,7 +6,8 @@ ways in one process, each timed (process CPU time for the builds, wall time for 
 * ``still``: the last frame alone (``--frame 47``): one simulation to t = 47/24 s and one
   build of the scene: the baseline;
 * ``frames``: every frame built (the .pov of each), the simulation running once, on to each
-  frame's time: target at most 2.5x the still (48 builds of the scene's geometry, one run of
+  frame's time, each frame's .pov written: target at most 5x the still (48 builds and writes of the
+  scene's geometry, one run of
   the simulation; re-running the simulation for every frame would be about 24x);
 * ``render``: every frame rendered by POV-Ray at 320x240 (``--frames`` of them; the render
   dominates: reported as frames per second, and against the one still's render).
@@ -30,7 +31,7 @@ import procc  # noqa: E402
 from procc import animation, api, progress  # noqa: E402
 
 EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "fountain_anim.proc"
-TARGET = 2.5
+TARGET = 5.0
 
 
 def main() -> None:

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-from typing import Iterator
 
 from procc.compiler.expr import (BUILTINS, CLOCK_NAMES, CONSTANTS, EXTERNAL_FUNCS, SYMBOL_FUNCS,
                                  did_you_mean)
@@ -195,13 +194,22 @@ class _Checker:
 
     # -- expressions --
     def expr(self, e: ast.Expr, bound: frozenset[str]) -> None:
-        for n in _names(e):
+        if type(e) is ast.Num:
+            return
+        names: list[ast.Name] = []
+        calls: list[ast.Call] = []
+        _collect(e, names, calls)
+        if calls:                   # bare names given to expression functions are their words
+            words = {id(a) for c in calls if c.name.dotted in EXTERNAL_FUNCS
+                     for a in c.args if type(a) is ast.Name}
+            names = [n for n in names if id(n) not in words]
+        for n in names:
             head = n.parts[0]
             if head in bound or head in self.top or head in CONSTANTS:
                 continue
             self.err(f"unknown name '{n.dotted}'", n.span,
                      did_you_mean(head, sorted(bound | self.top | set(CONSTANTS))))
-        for c in _calls(e):
+        for c in calls:
             name = c.name.dotted
             known = (name in BUILTINS or name in EXTERNAL_FUNCS or name in SYMBOL_FUNCS
                      or c.name.parts[0] in self.top)
@@ -210,43 +218,37 @@ class _Checker:
                          did_you_mean(name, sorted(set(BUILTINS) | set(EXTERNAL_FUNCS))))
 
 
-def _walk(e: object) -> Iterator[object]:
-    yield e
-    if isinstance(e, ast.BinOp):
-        yield from _walk(e.left)
-        yield from _walk(e.right)
-    elif isinstance(e, ast.Unary):
-        yield from _walk(e.operand)
-    elif isinstance(e, ast.Cond):
-        for x in (e.test, e.then, e.other):
-            yield from _walk(x)
-    elif isinstance(e, ast.Spread):
-        yield from _walk(e.center)
-        yield from _walk(e.half_width)
-    elif isinstance(e, ast.Vector):
-        for x in e.items:
-            yield from _walk(x)
-    elif isinstance(e, ast.Call):
-        for x in e.args:
-            yield from _walk(x)
-        for _, x in e.kwargs:
-            yield from _walk(x)
+_LEAVES = (ast.Num, ast.Str, ast.Bool, ast.Rgb)
 
 
-def _names(e: ast.Expr) -> Iterator[ast.Name]:
-    calls_with_symbol_args = set()
-    for x in _walk(e):
-        if isinstance(x, ast.Call) and (x.name.dotted in EXTERNAL_FUNCS):
-            calls_with_symbol_args.update(id(a) for a in x.args if isinstance(a, ast.Name))
-    for x in _walk(e):
-        if isinstance(x, ast.Name) and id(x) not in calls_with_symbol_args:
-            yield x
-
-
-def _calls(e: ast.Expr) -> Iterator[ast.Call]:
-    for x in _walk(e):
-        if isinstance(x, ast.Call):
-            yield x
+def _collect(e: object, names: list[ast.Name], calls: list[ast.Call]) -> None:
+    """The names and the calls in an expression, in the order of a walk from its root (one
+    pass: the checker looks at every expression of a file)."""
+    t = type(e)
+    if t is ast.Name:
+        names.append(e)  # type: ignore[arg-type]
+    elif t in _LEAVES:
+        return
+    elif t is ast.BinOp:
+        _collect(e.left, names, calls)  # type: ignore[attr-defined]
+        _collect(e.right, names, calls)  # type: ignore[attr-defined]
+    elif t is ast.Vector:
+        for x in e.items:  # type: ignore[attr-defined]
+            _collect(x, names, calls)
+    elif t is ast.Call:
+        calls.append(e)  # type: ignore[arg-type]
+        for x in e.args:  # type: ignore[attr-defined]
+            _collect(x, names, calls)
+        for _, x in e.kwargs:  # type: ignore[attr-defined]
+            _collect(x, names, calls)
+    elif t is ast.Unary:
+        _collect(e.operand, names, calls)  # type: ignore[attr-defined]
+    elif t is ast.Cond:
+        for x in (e.test, e.then, e.other):  # type: ignore[attr-defined]
+            _collect(x, names, calls)
+    elif t is ast.Spread:
+        _collect(e.center, names, calls)  # type: ignore[attr-defined]
+        _collect(e.half_width, names, calls)  # type: ignore[attr-defined]
 
 
 # ---- brackets of L-system productions -----------------------------------------------------------

@@ -245,6 +245,20 @@ def parse(text: str, path: str, start: str = "start", *, max_nesting: int = MAX_
     """Parse ``text`` (from ``path``) into a lark Tree, raising ProcSyntaxError on bad input
     and LimitExceeded past ``max_source`` characters or ``max_nesting`` nested brackets."""
     check_text(text, path, max_nesting=max_nesting, max_source=max_source)
+    return parse_checked(text, path, start)
+
+
+def parse_statement_text(padded: str) -> Tree | None:
+    """The tree of one top-level statement given alone (padded with line breaks and spaces to
+    its place in its file, so positions are the file's), or None when lark refuses it."""
+    try:
+        return get_parser().parse(padded, start="start", on_error=_keyword_as_name)
+    except (UnexpectedInput, RecursionError):
+        return None
+
+
+def parse_checked(text: str, path: str, start: str = "start") -> Tree:
+    """:func:`parse` of a text that passed :func:`check_text`."""
     try:
         return raw_parse(text, start)
     except UnexpectedInput as err:
@@ -559,7 +573,7 @@ def _open_brackets(text: str, end: int) -> list[tuple[str, int]]:
 
 
 @functools.lru_cache(maxsize=2)
-def _brace_pairs(text: str) -> tuple[dict[int, int], tuple[int, ...]]:
+def brace_pairs(text: str) -> tuple[dict[int, int], tuple[int, ...]]:
     """Every '{' matched to its '}' (offsets, strings and comments skipped), and the '{'
     left open at the end of the text."""
     pairs: dict[int, int] = {}
@@ -593,7 +607,7 @@ def _misread_closer(text: str, before: int, inside: int) -> tuple[int, int] | No
     """A '{' whose '}' seems to belong to an outer block: the first '}' before ``before`` that
     starts its line left of the line its '{' is on, for a '{' after offset ``inside``.
     Returns (opener, closer) offsets."""
-    pairs, _ = _brace_pairs(text)
+    pairs, _ = brace_pairs(text)
     for close, opener in sorted((c, o) for o, c in pairs.items()):
         if close >= before:
             break
@@ -720,7 +734,7 @@ def _statement_inside_block(err: UnexpectedInput, text: str, path: str
     opened = [w for ch, w in _open_brackets(text, start) if ch == "{"]
     if not opened:
         return None
-    pairs, _ = _brace_pairs(text)
+    pairs, _ = brace_pairs(text)
     inner = opened[-1]
     close = pairs.get(inner)
     if close is not None and not (_starts_line(text, close)
@@ -777,7 +791,7 @@ def _production_problem(err: UnexpectedInput, text: str, path: str) -> ProcSynta
                                if len(parts) == 2 else None)
     wline, wcol = _line_col(text, start + lead)
     what = f"'{word.group(0)}' at line {wline}, column {wcol}"
-    pairs, _ = _brace_pairs(text)
+    pairs, _ = brace_pairs(text)
     close = pairs.get(brace)
     if close is None or (_starts_line(text, close) and _indent(text, close) < _indent(text, brace)):
         return _never_closed(text, path, brace,

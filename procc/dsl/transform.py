@@ -2,19 +2,15 @@
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, Callable
 
 from lark import Token, Transformer, Tree, v_args
 from lark.exceptions import UnexpectedInput, VisitError
 
-from procc.dsl import ast
+from procc.dsl import ast, fastparse
+from procc.dsl.fastparse import unescape as _unescape
 from procc.dsl import parser as P
 from procc.errors import LimitExceeded, ProcError, ProcSyntaxError, SourceSpan
-
-
-def _unescape(s: str) -> str:
-    body = s[1:-1]
-    return body.replace('\\"', '"').replace("\\\\", "\\").replace("\\n", "\n")
 
 
 class _ToAst(Transformer):  # type: ignore[type-arg]
@@ -501,17 +497,48 @@ def to_ast(tree: Tree, path: str, source: str = "") -> ast.Module:
 
 def parse_module(text: str, path: str, *, max_nesting: int = P.MAX_NESTING,
                  max_source: int = P.MAX_SOURCE_BYTES) -> ast.Module:
-    """Parse and transform a whole file (limits as for :func:`procc.dsl.parser.parse`)."""
-    return to_ast(P.parse(text, path, max_nesting=max_nesting, max_source=max_source), path,
-                  text)
+    """Parse and transform a whole file (limits as for :func:`procc.dsl.parser.parse`).
+
+    The fast reader of fastparse.py reads it when it can (lark reading the statements with
+    L-system words); else lark reads the whole file, and reports its syntax errors."""
+    P.check_text(text, path, max_nesting=max_nesting, max_source=max_source)
+    try:
+        stmts, by_lark = fastparse.statements(text, path, _lark_statement(path))
+    except fastparse.Fallback:
+        return to_ast(P.parse_checked(text, path), path, text)
+    try:
+        for i in by_lark:
+            stmts[i] = _finish(stmts[i], path)
+    except RecursionError:
+        raise LimitExceeded("an expression is nested too deeply",
+                            SourceSpan(path, 1, 1, 1, 2)) from None
+    return ast.Module(path, tuple(stmts), text)
+
+
+def _lark_statement(path: str) -> Callable[[str], Any]:
+    """The reader of one top-level statement by lark, for the fast reader (see
+    :func:`procc.dsl.fastparse.statements`): its AST node, or None."""
+    def read(padded: str) -> Any:
+        tree = P.parse_statement_text(padded)
+        if tree is None:
+            return None
+        try:
+            stmts = _ToAst(path).transform(tree)
+        except (VisitError, RecursionError):
+            return None
+        return stmts[0] if len(stmts) == 1 else None
+    return read
 
 
 def _fast_expression(text: str, path: str) -> ast.Expr | None:
-    """``text`` parsed by the expression-only parser, or None: then the whole-language path
-    parses it again and reports its errors as it always has."""
+    """``text`` read by the fast reader, or else by the expression-only parser, or None: then
+    the whole-language path parses it again and reports its errors as it always has."""
     if "\n" in text or not text.strip():
         return None
     P.check_text(text, path)
+    fast = fastparse.expression(text, path)
+    if fast is not None:
+        return fast
     tree = P.parse_expression_tree(text)
     if tree is None:
         return None

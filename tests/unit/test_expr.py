@@ -79,7 +79,8 @@ def test_constants() -> None:
 
 
 def test_rgb_hex_colour() -> None:
-    np.testing.assert_allclose(ev('rgb "#88aa33"'), [0x88 / 255, 0xAA / 255, 0x33 / 255],
+    srgb = np.array([0x88, 0xAA, 0x33]) / 255        # decoded to linear (IEC 61966-2-1)
+    np.testing.assert_allclose(ev('rgb "#88aa33"'), ((srgb + 0.055) / 1.055) ** 2.4,
                                rtol=0, atol=1e-15)
     np.testing.assert_array_equal(ev('rgb "#fff"'), [1.0, 1.0, 1.0])
     with pytest.raises(EvalError, match="bad colour"):

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import re
+
 from typing import Any, Callable
 
 from lark import Token, Transformer, Tree, v_args
@@ -222,17 +224,21 @@ class _ToAst(Transformer):  # type: ignore[type-arg]
     def pred_plain(self, ch: list[Token]) -> tuple[Any, Any, Any]:
         return (None, ch[0], None)
 
+    # `*` for a context or a condition is cpfg's and ABOP's "any": none at all
     def pred_left(self, ch: list[Token]) -> tuple[Any, Any, Any]:
-        return (ch[0], ch[1], None)
+        return (_any(ch[0]), ch[1], None)
 
     def pred_right(self, ch: list[Token]) -> tuple[Any, Any, Any]:
-        return (None, ch[0], ch[1])
+        return (None, ch[0], _any(ch[1]))
 
     def pred_both(self, ch: list[Token]) -> tuple[Any, Any, Any]:
-        return (ch[0], ch[1], ch[2])
+        return (_any(ch[0]), ch[1], _any(ch[2]))
 
     def guard(self, ch: list[Any]) -> tuple[str, Any]:
         return ("guard", ch[0])
+
+    def guard_any(self, ch: list[Any]) -> tuple[str, Any]:
+        return ("guard", None)
 
     def prob(self, ch: list[Any]) -> tuple[str, Any]:
         return ("prob", ch[0])
@@ -377,6 +383,13 @@ def _chunk_word(tok: Token | None, path: str, start: str, fallback: SourceSpan) 
     span = SourceSpan(path, line, col, line, col + max(len(text), 1))
     if not text:
         return ast.Word((), span)
+    second = re.search(r"\s(\S+)\s*->", text)
+    if second is not None:          # `A -> F  B -> G`: the next rule went into this word
+        c = col + second.start(1)
+        raise ProcSyntaxError("two rules on one line: this looks like the start of the next rule",
+                              SourceSpan(path, line, c, line, c + len(second.group(1))),
+                              hint="end each rule with a new line or ';': "
+                                   "interpret { Fl -> F; Fr -> F }")
     try:
         tree = P.raw_parse(text, start)
     except UnexpectedInput as err:
@@ -570,3 +583,8 @@ def parse_expression(text: str, path: str = "<expr>") -> ast.Expr:
     if not isinstance(stmt, ast.Param) or len(mod.statements) != 1:
         raise ProcSyntaxError("expected one expression", SourceSpan(path, 1, 1, 1, 2))
     return _shift_expr(stmt.value, 1, -len(prefix) + 1)
+
+
+def _any(chunk: Token) -> Token | None:
+    """A context chunk, or None for `*` (any neighbours: no context)."""
+    return None if str(chunk).strip() == "*" else chunk

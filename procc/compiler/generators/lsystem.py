@@ -8,6 +8,7 @@ leaf polygons, instanced surfaces and spheres.
 from __future__ import annotations
 
 import dataclasses
+import re
 from dataclasses import dataclass, field
 from typing import Any, Callable
 
@@ -46,6 +47,21 @@ _TURTLE_OPS = {
     "{": turtle.Op.POLY_START, ".": turtle.Op.POLY_VERTEX, "}": turtle.Op.POLY_END,
     "@O": turtle.Op.SPHERE, "?P": turtle.Op.QUERY_POS, "?H": turtle.Op.QUERY_HEAD,
 }
+
+
+_NAMED = re.compile(r"[A-Z][a-z0-9]+")
+
+
+def _named_predecessors(p: Props) -> list[str]:
+    """Predecessors written as one capital and small letters or digits (ABOP's Fl and Fr,
+    Apex): each is one module, as ABOP and cpfg print them, without a `modules` line."""
+    out = []
+    for rb in p.of_type(ast.RulesBlock):
+        for prod in rb.productions:
+            items = [i for i in prod.pred.items if i.kind == "module"]
+            if len(items) == 1 and len(prod.pred.items) == 1 and _NAMED.fullmatch(items[0].text):
+                out.append(items[0].text)
+    return out
 
 
 @dataclass
@@ -184,7 +200,10 @@ class _Builder:
         pieces = [x for item in p.pred.items for x in self.mods.split(item)]
         if len(pieces) != 1:
             raise EvalError("a predecessor is one module (put neighbours in a context: "
-                            "left < pred > right)", p.pred.span)
+                            "left < pred > right)", p.pred.span,
+                            hint="a module of several letters is declared, like "
+                                 "`modules Ab, Cd`; one written Fl or Apex (a capital, then "
+                                 "small letters or digits) needs no declaration")
         pname, pargs = pieces[0]
         item = p.pred.items[-1]
         formals = _formals(ast.WModule(item.text, pargs, item.span, item.kind), "predecessor") \
@@ -265,6 +284,7 @@ def read_spec(ctx: GenContext) -> LSpec:
             if not (isinstance(a.value, ast.Name) and a.value.dotted in ("left_right", "brackets")):
                 raise EvalError("branches takes left_right (the lecture's notation) or brackets",
                                 a.value.span)
+    declared += [n for n in _named_predecessors(p) if n not in declared]
     mods = Modules(declared)
     chunks = {c.key: c for c in p.of_type(ast.ChunkItem)}
     if "axiom" not in chunks:

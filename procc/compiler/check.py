@@ -85,7 +85,9 @@ class _Checker:
             for _, a in sh.call.kwargs:
                 self.expr(a, bound)
         for m in it.modifiers:
-            if m.key not in ("material", "texture"):
+            if m.key == "density":                  # a map over the ground: x and z
+                self.expr(m.value, bound | {"x", "z"})
+            elif m.key not in ("material", "texture"):
                 self.expr(m.value, bound)
 
     # -- blocks --

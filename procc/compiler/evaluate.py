@@ -19,7 +19,7 @@ from typing import Any, Callable, Iterator
 import numpy as np
 
 from procc import sandbox
-from procc.compiler import framing, ir
+from procc.compiler import framing, ir, scatter
 from procc.compiler.clock import ClockUse
 from procc.compiler.plugin import (EVALUATING, GENERATORS, SHAPE_FUNCS, Built, GenContext,  # noqa: F401
                                    Unbuilt, generator)
@@ -59,6 +59,8 @@ class Evaluator:
         self.asset_names: set[str] = set()          # every asset name handed out
         self.repeat_count = 0
         self.clock_use = ClockUse()
+        self.instances: dict[str, DeclInstance] = {}    # built key -> its instance
+        self.scatter_stats: list[dict[str, Any]] = []   # one per `place … on … count N`
         self._predicted = False                     # inside a repeat whose total was foreseen
         self._here: tuple[str, ...] = ("unplaced",)   # the statement a shape function serves
 
@@ -112,7 +114,7 @@ class Evaluator:
             settings["camera"] = framing.fit_camera(fit, lo, hi, settings.get("size", (640, 480)))
         if self.errors:
             raise ProcErrors(self.errors)
-        stats = tuple(b.stats for b in self.built.values() if b.stats)
+        stats = tuple(b.stats for b in self.built.values() if b.stats) + tuple(self.scatter_stats)
         return ir.Scene(objects=tuple(objects), declarations=dict(self.declarations),
                         materials=dict(self.materials), assets=dict(self.assets),
                         source=self.program.main, stats=stats,
@@ -334,7 +336,8 @@ class Evaluator:
         m = placed.transform
         material = placed.material
         rng = self.rng_for("place", item.span, at)
-        for mod in item.modifiers:
+        scattering, modifiers = scatter.split(item.modifiers)
+        for mod in modifiers:
             if mod.key in ("material", "texture"):
                 v = eval_in(mod.value, resolver, rng, symbols_ok=True)
                 material = self.material_name(v, mod.value.span)
@@ -346,6 +349,11 @@ class Evaluator:
                 as_vec(v, mod.value.span, mod.key, 3)  # none (its scene is not the result)
             else:
                 transform_of(mod.key, v, mod.value.span)
+        if scattering:
+            of = self.instances.get(placed.shape.name) if isinstance(placed.shape, ir.Ref) \
+                else None
+            return scatter.scatter(self, item, scattering, resolver,
+                                   self.rng_for("scatter", item.span, at), placed, m, material, of)
         return ir.Placed(placed.shape, m, material, placed.name, item.span)
 
     def shape(self, shape: ast.Shape, resolver: Any, at: tuple[str, ...]) -> ir.Placed:
@@ -424,6 +432,7 @@ class Evaluator:
         if builder is None:
             article = "an" if decl.kind[0] in "aeiou" else "a"
             raise EvalError(f"'{decl.name}' is {article} {decl.kind}, which cannot be placed", span)
+        self.instances[key] = inst
         kept = self._kept(inst, key)
         if kept is not None:
             return kept
@@ -500,7 +509,9 @@ class Evaluator:
                 raise EvalError(f"'{decl.name}' needs a value for '{f.name}'", decl.name_span)
         resolver = ChainResolver(bindings, scope)
         own = Props(decl.body, resolver, rng, decl.span)
-        if own.has("seed"):      # `seed N` picks another member of a stochastic family
+        if inst.member is not None:    # a variant of a scattered object
+            rng = decl_rng(self.options.seed, inst.ref.qualified, inst.member)
+        elif own.has("seed"):      # `seed N` picks another member of a stochastic family
             rng = decl_rng(self.options.seed, inst.ref.qualified, own.int("seed"))
         return GenContext(self, inst, resolver, rng, Props(decl.body, resolver, rng, decl.span))
 

@@ -110,7 +110,8 @@ class GenContext:
 
     def fresh_rng(self) -> np.random.Generator:
         """A new generator in the state ``rng`` started in (its `seed N` included)."""
-        member = self.props.int("seed") if self.props.has("seed") else None
+        member = self.inst.member if self.inst.member is not None else (
+            self.props.int("seed") if self.props.has("seed") else None)
         return decl_rng(self.ev.options.seed, self.inst.ref.qualified, member)
 
     def budget(self, nbytes: float, span: SourceSpan | None = None, lower: str | None = None,

@@ -97,9 +97,10 @@ class DeclRef:
 class DeclInstance:
     ref: DeclRef
     args: tuple[tuple[str, Value], ...]
+    member: int | None = None        # another member of a stochastic family (`variants`)
 
     def key(self) -> str:
-        if not self.args:
+        if not self.args and self.member is None:
             return self.ref.qualified
         parts = []
         for k, v in self.args:
@@ -108,6 +109,8 @@ class DeclInstance:
             elif isinstance(v, float):
                 v = f"{v:.9g}"
             parts.append(f"{k}={v}")
+        if self.member is not None:
+            parts.append(f"seed={self.member}")
         return f"{self.ref.qualified}({', '.join(parts)})"
 
     def file_stem(self) -> str:

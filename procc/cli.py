@@ -28,6 +28,7 @@ USAGE = """procc FILE -o OUT [-o OUT ...] [options]     compile (and render) a s
        procc dump FILE --stage STAGE [options]      show a stage (tokens, tree, ast, ir, ...)
        procc stats FILE [--json] [options]          what the scene's generators made
        procc eval EXPR [--seed N]                   evaluate one expression
+       procc lsp                                    the language server, over stdio
        procc --version"""
 
 
@@ -260,6 +261,13 @@ def disarm_deadline() -> None:
 
 def main(argv: Sequence[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
+    if argv[:1] == ["lsp"]:             # the language server speaks JSON-RPC on stdio
+        if argv[1:] in ([], ["--stdio"]):
+            from procc.lsp import main as serve_lsp
+            return serve_lsp()
+        print("procc lsp takes no arguments (it speaks the Language Server Protocol on "
+              "stdin and stdout)", file=sys.stderr)
+        return 2
     command = argv[0] if argv and argv[0] in COMMANDS else None
     rest = argv[1:] if command else argv
     if command == "eval":

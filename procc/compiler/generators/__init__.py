@@ -19,6 +19,7 @@ plant imports only the L-system module; listing a registry imports them all.
 from __future__ import annotations
 
 import importlib
+import threading
 from dataclasses import dataclass, field
 from typing import Any, Iterator, Mapping, Union
 
@@ -38,13 +39,18 @@ MODULES: dict[str, tuple[tuple[str, ...], tuple[str, ...], tuple[str, ...], tupl
 COLUMNS = ("kinds", "functions", "shapes", "symbols")
 
 _loaded: set[str] = set()
+_lock = threading.RLock()     # a language server looks names up from two threads
 
 
 def load(module: str) -> None:
-    """Import one generator module (once)."""
-    if module not in _loaded:
-        _loaded.add(module)
-        importlib.import_module(f"procc.compiler.generators.{module}")
+    """Import one generator module (once; a lookup made while it imports, by the same
+    thread, finds the names registered so far; another thread waits for the whole)."""
+    if module in _loaded:
+        return
+    with _lock:
+        if module not in _loaded:
+            importlib.import_module(f"procc.compiler.generators.{module}")
+            _loaded.add(module)
 
 
 def load_all() -> None:

@@ -1,0 +1,2 @@
+" procc scene files
+autocmd BufRead,BufNewFile *.proc setfiletype proc

@@ -265,3 +265,32 @@ place grown(n: frame) at [4, 0, 0]
     texts = [(tmp_path / "o" / f"m{k}.pov").read_text() for k in range(5)]
     stills = {t.split("#declare D_still", 1)[1].split("#declare", 1)[0] for t in texts}
     assert len(stills) == 1 and "cylinder" in stills.pop()      # the same still each frame
+
+
+def test_continuous_growth_with_aging_modules(proc_file: ProcFile, tmp_path: Path) -> None:
+    """ABOP's timed DOL-systems: one step per frame of dt = 1 / fps; an internode's length
+    follows its age (F(0.6 * a)) between the productions, so it grows frame by frame, and a
+    leaf of size 0 (not grown yet) is left out rather than refused."""
+    proc_file("""\
+scene { frames 30  fps 10 }
+lsystem shoot {
+  modules A, I
+  axiom A(0)
+  iterations frame
+  define { dt = 1 / 10 }
+  rules {
+    A(a) : a + dt < 0.9999  -> A(a + dt)
+    A(a) : a + dt >= 0.9999 -> I(0)[+~leaf(0)]A(a + dt - 1)
+    I(a) -> I(a + dt)
+  }
+  interpret { I(a) -> F(0.6 * min(1, a)) }
+}
+place shoot
+""", name="grow.proc")
+    tops = [_stats(tmp_path, "grow.proc", "--frame", str(k))["shoot"]["bbox"][1][1]
+            for k in (10, 12, 15, 20, 25)]
+    # the first internode appears at t = 1 s and grows 0.06 per frame to 0.6 at t = 2 s
+    assert tops[:3] == pytest.approx([0.0, 0.12, 0.3], abs=1e-9)
+    assert tops[3] == pytest.approx(0.6, abs=1e-9) and tops[4] == pytest.approx(0.9, abs=1e-9)
+    done = run_procc("grow.proc", "-o", "g.pov", "--frame", "10", cwd=tmp_path)
+    assert done.returncode == 0, done.stderr

@@ -522,8 +522,10 @@ def build_geometry(spec: LSpec, res: turtle.TurtleResult, ctx: GenContext) -> li
                 parts.append(ir.Placed(ir.Mesh(v, f, None, solid=False),
                                        material=_material_for(spec, ctx, int(c), polygon=True)))
     if len(res.surfaces):
+        # a surface drawn at size 0 (a leaf not grown yet: ~leaf(0)) is not drawn at all
+        sized = np.abs(np.linalg.det(res.surfaces[:, :3, :3])) > 1e-300
         for k, sname in enumerate(spec.surfaces):
-            sel = res.surface_ids == k
+            sel = (res.surface_ids == k) & sized
             if not sel.any():
                 continue
             ref = _surface(ctx, sname, spec.span)

@@ -204,8 +204,9 @@ def test_unclosed_inner_brace_names_the_open_brace(proc_file: ProcFile, text: st
     ("import \"x\" {a b}\n", "1:15: error: unexpected 'b'; expected ',' or '}'", 15, 1),
     ("lsystem t { define { x 3 } }\n", "1:24: error: unexpected '3'; expected '='", 24, 1),
     ("place sphere(1) , 3\n",
-     "1:17: error: unexpected ','; expected a modifier (at, material, matrix, rotate, scale, "
-     "texture, translate), a statement (place, scene, let, param, import, repeat or a "
+     "1:17: error: unexpected ','; expected a modifier (align, at, count, density, height, "
+     "material, matrix, on, rotate, scale, slope, spacing, texture, translate, variants), a "
+     "statement (place, scene, let, param, import, repeat or a "
      "declaration such as lsystem or material) or end of file", 17, 1),
     ("lsystem t {\n  axiom F,F\n}\n",
      "2:10: error: in this L-system word: unexpected ','; expected a module or symbol (like F, "

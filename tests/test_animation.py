@@ -294,3 +294,26 @@ place shoot
     assert tops[3] == pytest.approx(0.6, abs=1e-9) and tops[4] == pytest.approx(0.9, abs=1e-9)
     done = run_procc("grow.proc", "-o", "g.pov", "--frame", "10", cwd=tmp_path)
     assert done.returncode == 0, done.stderr
+
+
+def test_a_kept_build_brings_what_it_declared(proc_file: ProcFile, tmp_path: Path) -> None:
+    """A declaration reused from an earlier frame brings the declarations its builder made on
+    the way (the leaf surface of a plant): each frame is the frame built alone."""
+    proc_file("""\
+scene { frames 3  fps 1 }
+lsystem sprig {
+  axiom F
+  iterations 2
+  rules { F -> F[+F~leaf(0.4)]F }
+}
+place sprig
+place sphere(0.2) at [time, 0, 0]
+""", name="sprig.proc")
+    assert run_procc("sprig.proc", "-o", "f/s%d.pov", cwd=tmp_path).returncode == 0
+    for k in range(3):
+        alone = run_procc("sprig.proc", "-o", f"a{k}.pov", "--frame", str(k), cwd=tmp_path)
+        assert alone.returncode == 0, alone.stderr
+        framed = (tmp_path / "f" / f"s{k}.pov").read_text().splitlines()
+        single = (tmp_path / f"a{k}.pov").read_text().splitlines()
+        assert sorted(framed) == sorted(single)
+        assert any("leaf" in line for line in framed)

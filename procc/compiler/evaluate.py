@@ -439,6 +439,7 @@ class Evaluator:
         self.building.add(key)
         before = set(self.materials)
         assets_before = set(self.assets)
+        declared_before, built_before = set(self.declarations), set(self.built)
         try:
             ctx = self.gen_context(inst)
             try:
@@ -470,7 +471,11 @@ class Evaluator:
                 and not self.clock_use.declaration(decl, inst.ref.scope):
             session[("built", key)] = (
                 built, {m: self.materials[m] for m in set(self.materials) - before},
-                {a: self.assets[a] for a in set(self.assets) - assets_before})
+                {a: self.assets[a] for a in set(self.assets) - assets_before},
+                # what the builder declared and built on the way (surfaces, models)
+                {d: self.declarations[d] for d in self.declarations if d not in declared_before
+                 and d != key},
+                {b: self.built[b] for b in self.built if b not in built_before and b != key})
         return key
 
     def _declare(self, key: str, built: Built) -> None:
@@ -487,10 +492,14 @@ class Evaluator:
         kept = session.get(("built", key)) if session is not None else None
         if kept is None or self.options.check_only:
             return None
-        built, materials, assets = kept
+        built, materials, assets, declarations, inner = kept
         self.materials.update(materials)
         self.assets.update(assets)
         self.asset_names.update(assets)
+        for name, placed in declarations.items():
+            self.declarations.setdefault(name, placed)
+        for name, b in inner.items():
+            self.built.setdefault(name, b)
         self._declare(key, built)
         return key
 

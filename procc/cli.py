@@ -20,7 +20,7 @@ from procc.errors import (OutOfTime, ProcError, SourceSpan, claim_stop, disarm, 
                           out_of_memory, out_of_time, reset_stop, time_limit)
 from procc.limits import LIMITS
 
-COMMANDS = ("check", "dump", "stats", "eval")
+COMMANDS = ("check", "dump", "stats", "eval", "watch")
 STAGES = ("tokens", "tree", "ast", "ir", "word", "segments", "state")
 
 USAGE = """procc FILE -o OUT [-o OUT ...] [options]     compile (and render) a scene
@@ -28,6 +28,7 @@ USAGE = """procc FILE -o OUT [-o OUT ...] [options]     compile (and render) a s
        procc dump FILE --stage STAGE [options]      show a stage (tokens, tree, ast, ir, ...)
        procc stats FILE [--json] [options]          what the scene's generators made
        procc eval EXPR [--seed N]                   evaluate one expression
+       procc watch FILE -o OUT [options]            rebuild and re-render on every save
        procc lsp                                    the language server, over stdio
        procc --version"""
 
@@ -140,7 +141,20 @@ def build_parser(command: str | None) -> argparse.ArgumentParser:
         out.add_argument("--quality", type=int, help="POV-Ray quality 0..11")
         out.add_argument("--scad-mode", choices=("auto", "csg", "mesh"), default="auto",
                          help="OpenSCAD output: readable CSG, one polyhedron, or chosen by size")
+        farm = p.add_argument_group("rendering on a Dask cluster (docs/cluster.md)")
+        farm.add_argument("--tiles", metavar="N|auto",
+                          help="render each still as N row bands, in parallel, and stitch them")
+        farm.add_argument("--workers", type=_count, metavar="N",
+                          help="worker processes of the embedded cluster (default: one per core)")
+        farm.add_argument("--scheduler", metavar="tcp://HOST:8786",
+                          help="send the renders to this dask.distributed scheduler")
         _scene_options(p)
+        return p
+    if command == "watch":              # the compile command's options, and watch's own
+        p = build_parser(None)
+        p.prog, p.usage = "procc watch", None
+        from procc.watch import add_arguments
+        add_arguments(p)
         return p
     p = argparse.ArgumentParser(prog=f"procc {command}")
     if command == "eval":
@@ -276,7 +290,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     progress.set_enabled(False if args.quiet else None)
     sources: dict[str, str] = {}
     budget = getattr(args, "max_seconds", None)
-    if budget is None and getattr(args, "sandbox", False):
+    if command == "watch":
+        budget = None                   # watch keeps the budget per rebuild, not for itself
+    elif budget is None and getattr(args, "sandbox", False):
         budget = sandbox.DEFAULT_SECONDS          # untrusted input: the time limit is on
     try:
         with _stop_signals(budget):
@@ -342,6 +358,9 @@ def run(command: str | None, args: argparse.Namespace, sources: dict[str, str]) 
     if command == "eval":
         return cmd_eval(args, sources)
     opts = options_from(args, sources)
+    if command == "watch":
+        from procc.watch import watch_args
+        return watch_args(args, opts)
     if command is None:
         return cmd_compile(args, opts, sources)
     if command == "check":
@@ -394,13 +413,13 @@ def cmd_compile(args: argparse.Namespace, opts: Options, sources: dict[str, str]
                             f"{scene.frames - 1}")
         _write_outputs(args, scene, {o: o for o in args.outputs}, opts)
         if not args.quiet:
-            for out in _still_order(args.outputs):
+            for out in still_order(args.outputs):
                 print(f"wrote {out}", file=sys.stderr)
         return 0
     return _animate(args, opts, sources, moving)
 
 
-def _still_order(outputs: list[str]) -> list[str]:
+def still_order(outputs: list[str]) -> list[str]:
     """Files first, stills last: a still renders from the .pov this run wrote, never a stale
     one."""
     return sorted(outputs, key=lambda o: o.lower().endswith(".png"))
@@ -411,11 +430,14 @@ def _write_outputs(args: argparse.Namespace, scene: Any, paths: dict[str, str],
     """Write ``scene`` to ``paths`` (requested output -> file), all or nothing: every output
     and asset is staged, and installed only when all succeeded."""
     from procc import api
-    targets = _still_order(list(paths.values()))
+    targets = still_order(list(paths.values()))
     povs = [t for t in targets if t.lower().endswith(".pov")]
+    farm = getattr(args, "tiles", None) is not None or getattr(args, "scheduler", None)
     with files.Staging() as st:
         for out in targets:
-            if out.lower().endswith(".png"):
+            if out.lower().endswith(".png") and farm and args.renderer == "povray":
+                _render_on_cluster(args, scene, opts, st.path(out))
+            elif out.lower().endswith(".png"):
                 pov = povs[0] if povs and args.renderer == "povray" else None
                 api.render(scene, out, renderer=args.renderer, size=opts.size,
                            quality=opts.quality, pov_path=pov, quiet=args.quiet,
@@ -425,6 +447,30 @@ def _write_outputs(args: argparse.Namespace, scene: Any, paths: dict[str, str],
                     api.write(scene, out, scad_mode=args.scad_mode, staging=st)
         disarm_deadline()
         st.commit()
+
+
+def _render_on_cluster(args: argparse.Namespace, scene: Any, opts: Options, target: str) -> None:
+    """One still as row bands on a Dask cluster (embedded, or --scheduler), stitched."""
+    from procc import api, cluster
+    tiles: int | str = "auto"
+    if args.tiles not in (None, "auto"):
+        try:
+            tiles = int(args.tiles)
+        except ValueError:
+            raise ProcError(f"--tiles takes a number or auto, not {args.tiles!r}") from None
+        if tiles < 1:
+            raise ProcError("--tiles takes at least 1")
+    size = opts.size or scene.size
+    job = cluster.Job(api.emit(scene, "pov"), api.pov_assets(scene), tuple(size),
+                      opts.quality or scene.quality, scene.antialias,
+                      name=os.path.basename(target).rsplit(".", 1)[0] + ".pov")
+    with progress.Progress("render tiles", 1) as bar, \
+            cluster.cluster(args.scheduler, args.workers) as client:
+        def tick(done: int, total: int) -> None:
+            bar.total = float(total)
+            bar.update(done)
+        png = cluster.render_still(client, job, tiles, tick)
+    files.put(target, png)
 
 
 def _animate(args: argparse.Namespace, opts: Options, sources: dict[str, str],

@@ -71,3 +71,14 @@ def test_a_two_letter_predecessor_hints_at_modules(proc_file: ProcFile, tmp_path
     done = run_procc("check", "scene.proc", cwd=tmp_path)
     assert done.returncode == 1 and "a predecessor is one module" in done.stderr
     assert "`modules Ab, Cd`" in done.stderr
+
+
+def test_a_property_on_the_axiom_line_is_a_warning(proc_file: ProcFile, tmp_path: Path) -> None:
+    proc_file("lsystem t {\n  axiom F  iterations 2  angle 25\n  rules { F -> F[+F]F }\n}\n"
+              "place t\n")
+    done = run_procc("check", "scene.proc", cwd=tmp_path)
+    assert done.returncode == 0
+    assert ("scene.proc:2:12: warning: 'iterations' is read as modules of this L-system word"
+            in done.stderr)
+    proc_file("lsystem t {\n  axiom F; iterations 2\n  rules { F -> F[+F]F }\n}\nplace t\n")
+    assert "warning" not in run_procc("check", "scene.proc", cwd=tmp_path).stderr

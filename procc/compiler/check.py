@@ -46,6 +46,7 @@ class _Checker:
             self.block(s.body, info.schema, s.kind, names | self._defines(s.body), info)
             if s.kind == "lsystem":
                 self.errors.extend(check_brackets(s))
+                property_words_in_words(s, info.schema)
         elif isinstance(s, ast.Place):
             self.shape_item(s.item, bound)
         elif isinstance(s, ast.Repeat):
@@ -251,6 +252,24 @@ def _collect(e: object, names: list[ast.Name], calls: list[ast.Call]) -> None:
     elif t is ast.Spread:
         _collect(e.center, names, calls)  # type: ignore[attr-defined]
         _collect(e.half_width, names, calls)  # type: ignore[attr-defined]
+
+
+def property_words_in_words(decl: ast.Decl, schema: Schema) -> None:
+    """Warn where an L-system word holds a property word (`axiom F  iterations 2` on one line:
+    a word runs to the end of its line, so `iterations 2` is read as modules of the axiom)."""
+    declared = {a.value.parts[0] for e in decl.body.entries if isinstance(e, ast.Item)
+                and e.key == "modules" for a in e.args if isinstance(a.value, ast.Name)}
+    for e in decl.body.entries:
+        words = [e.word] if isinstance(e, ast.ChunkItem) and e.key == "axiom" else \
+            [p.successor for p in e.productions] if isinstance(e, ast.RulesBlock) else []
+        for w in words:
+            hit = next((m for m in w.items if m.kind == "module" and m.text in schema
+                        and len(m.text) > 1 and m.text not in declared), None)
+            if hit is not None:
+                warn(f"'{hit.text}' is read as modules of this L-system word: a word runs to "
+                     f"the end of its line", hit.span,
+                     f"put {hit.text} on a line of its own (or end the word with ';')")
+                break
 
 
 # ---- brackets of L-system productions -----------------------------------------------------------

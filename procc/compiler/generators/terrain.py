@@ -836,6 +836,9 @@ def build_terrain(ctx: GenContext) -> Built:
     level, water_it = _water_level(p)
     parts: list[ir.Placed] = []
     mat_it = p.item("material")
+    if mat_it is not None and not mat_it.args:
+        raise EvalError("a terrain's material needs a value: material by_height { 0 sand … } "
+                        "or material NAME", mat_it.span)
     mat_val = p.value(mat_it.args[0].value, symbols_ok=True) if mat_it and mat_it.args else None
     by_height = mat_it is None or (isinstance(mat_val, Symbol) and mat_val.name == "by_height")
     smooth = p.boolean("smooth")

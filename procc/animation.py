@@ -27,7 +27,7 @@ import json
 import os
 import re
 from dataclasses import dataclass
-from typing import Any, Callable, Sequence
+from typing import Any, Callable, Iterator, Sequence
 
 from procc import files, formats, progress
 from procc.errors import ProcError
@@ -138,8 +138,11 @@ class Manifest:
 
 # ---- the frame loop ---------------------------------------------------------------------------
 
-#: write_frame(options of the frame, {output pattern: path of this frame}) -> None
-FrameWriter = Callable[[Options, dict[str, str]], None]
+#: write_frame(options of the frame, {output pattern: path of this frame}) -> the paths it
+#: has not written yet (handed to a render farm), or None when it wrote them all
+FrameWriter = Callable[[Options, dict[str, str]], "set[str] | None"]
+#: finish() -> the deferred paths, each as soon as it is written
+Finisher = Callable[[], Iterator[str]]
 
 
 def _manifest(manifests: dict[str, Manifest], path: str) -> Manifest:
@@ -148,9 +151,11 @@ def _manifest(manifests: dict[str, Manifest], path: str) -> Manifest:
 
 def run(outputs: Sequence[str], options: Options, frames: Frames,
         sources: dict[str, str], write_frame: FrameWriter, extra: Sequence[Any] = (),
-        stills_of: Callable[[str], str] | None = None) -> list[str]:
+        finish: Finisher | None = None) -> list[str]:
     """Make ``frames`` for ``outputs`` (patterns and videos), skipping the frames the manifests
-    say are done; then assemble the videos.  Returns the files written or kept."""
+    say are done; then assemble the videos.  Returns the files written or kept.  Paths that
+    ``write_frame`` defers (renders sent to a cluster) are recorded in the manifests as
+    ``finish()`` yields them, after every frame has been built."""
     from procc import video
     for out in outputs:
         if is_video(out):
@@ -167,6 +172,7 @@ def run(outputs: Sequence[str], options: Options, frames: Frames,
     manifests = {folder: Manifest(folder) for folder in folders}
     key = scene_key(sources, options, extra)
     session: dict[str, Any] = {}
+    pending: dict[str, str] = {}         # deferred path -> its key
     written: list[str] = []
     numbers = frames.numbers
     with progress.Progress(f"frames 0/{len(numbers)}", max(len(numbers), 1)) as bar:
@@ -178,12 +184,20 @@ def run(outputs: Sequence[str], options: Options, frames: Frames,
                 opts = dataclasses.replace(options, frame=k, frames=frames.count,
                                            fps=frames.fps, session=session)
                 with progress.pieces():
-                    write_frame(opts, todo)
+                    later = write_frame(opts, todo) or set()
                 for p in todo.values():
-                    _manifest(manifests, p).record(p, f"{key}:{k}")
+                    if p in later:
+                        pending[p] = f"{key}:{k}"
+                    else:
+                        _manifest(manifests, p).record(p, f"{key}:{k}")
             written.extend(paths.values())
             bar.label = f"frames {i + 1}/{len(numbers)}"
             bar.update(i + 1)
+    if pending and finish is not None:
+        for p in finish():
+            _manifest(manifests, p).record(p, pending.pop(p))
+    if pending:
+        raise ProcError(f"{len(pending)} frames were not written")
     for out, pat in per_frame.items():
         if is_video(out):
             video.assemble([frame_path(pat, k) for k in numbers], frames.fps, out)

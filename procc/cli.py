@@ -475,7 +475,9 @@ def _render_on_cluster(args: argparse.Namespace, scene: Any, opts: Options, targ
 
 def _animate(args: argparse.Namespace, opts: Options, sources: dict[str, str],
              outputs: list[str]) -> int:
-    """Frame patterns and videos: every frame of the selection, then the videos."""
+    """Frame patterns and videos: every frame of the selection, then the videos.  With
+    --workers, --scheduler or --tiles the frames' stills are rendered on a Dask cluster
+    while the next frames are built (the simulation stays in this process)."""
     from procc import api
     import dataclasses
     plain = [o for o in args.outputs if o not in outputs]
@@ -491,15 +493,43 @@ def _animate(args: argparse.Namespace, opts: Options, sources: dict[str, str],
                         f"{first.frames - 1}")
     frames = animation.Frames(first.frames, first.fps, start, stop)
 
-    def write_frame(fopts: Options, paths: dict[str, str]) -> None:
+    farm = bool(args.tiles or args.scheduler or args.workers) and args.renderer == "povray"
+    if farm:
+        from procc import cluster
+    submitted: list[tuple[Any, str]] = []            # (future, png path) on the cluster
+
+    def write_frame(fopts: Options, paths: dict[str, str]) -> set[str] | None:
         scene = api.build(program, fopts)
         for w in api.capped(list(scene.warnings)):
             if fopts.frame == frames.first:          # a warning once, not once per frame
                 print(format_error(w, {**_sources_of(w, args), **sources}), file=sys.stderr)
-        _write_outputs(args, scene, paths, fopts)
+        if scene.warnings and args.werror:
+            raise ProcError(f"frame {fopts.frame}: warnings treated as errors (-Werror)")
+        stills = {k: v for k, v in paths.items() if v.lower().endswith(".png")} if farm else {}
+        rest = {k: v for k, v in paths.items() if k not in stills}
+        if rest:
+            _write_outputs(args, scene, rest, fopts)
+        for png in stills.values():                  # rendered on the cluster, written later
+            job = cluster.Job(api.emit(scene, "pov"), api.pov_assets(scene),
+                              tuple(fopts.size or scene.size), fopts.quality or scene.quality,
+                              scene.antialias, name=os.path.basename(png)[:-4] + ".pov")
+            submitted.append((client.submit(cluster.render_job, job, pure=False,
+                                            retries=cluster.RETRIES), png))
+        return set(stills.values()) or None
 
-    written = animation.run(outputs, opts, frames, program.sources, write_frame,
-                            extra=[args.renderer, args.scad_mode])
+    def finish() -> Any:
+        futures = [f for f, _ in submitted]
+        where = {f.key: png for f, png in submitted}
+        with progress.Progress("render frames", max(len(futures), 1)) as bar:
+            for fut, png in cluster.completed(client, futures, lambda d, t: bar.update(d)):
+                files.write_bytes(where[fut.key], png)
+                fut.release()
+                yield where[fut.key]
+
+    with (cluster.cluster(args.scheduler, args.workers) if farm
+          else contextlib.nullcontext()) as client:
+        written = animation.run(outputs, opts, frames, program.sources, write_frame,
+                                extra=[args.renderer, args.scad_mode], finish=finish)
     if not args.quiet:
         n = len(frames.numbers)
         for out in outputs:

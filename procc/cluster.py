@@ -536,6 +536,13 @@ def iter_many(client: Client, jobs: Sequence[Job], progress_cb: ProgressCallback
         yield index[fut.key], png
 
 
+def completed(client: Client, futures: list[Future], progress_cb: ProgressCallback | None = None
+              ) -> Iterator[tuple[Future, bytes]]:
+    """``(future, png)`` of render futures the caller submitted (``client.submit(render_job,
+    job, pure=False, retries=RETRIES)``) as they complete; cancels the rest on any error."""
+    return _completed(client, futures, progress_cb)
+
+
 def _collect(client: Client, futures: list[Future],
              progress_cb: ProgressCallback | None) -> dict[Any, bytes]:
     """The results of ``futures`` by key (see :func:`_completed`)."""

@@ -111,6 +111,10 @@ class _Boxes:
             return [_corners(b, m[None] @ s.transforms) for b in self.declared(s.ref, depth)]
         if isinstance(s, ir.Group):
             return [b for c in s.children for b in self.of(c.shape, m @ c.transform, depth + 1)]
+        if isinstance(s, ir.SphereBatch) and len(s.centers):      # no need to mesh them
+            r = np.asarray(s.radii, dtype=float)[:, None]
+            return [_corners((np.min(s.centers - r, axis=0), np.max(s.centers + r, axis=0)),
+                             m[None])]
         try:
             return [self.builder.bounds(ir.Placed(s, m))]  # type: ignore[attr-defined]
         except BackendError:

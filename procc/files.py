@@ -203,8 +203,9 @@ class Staging:
         os.makedirs(folder, exist_ok=True)
         self._made += [m for m in reversed(missing) if m not in self._made]
         sweep_stale(folder)
-        private = tempfile.mkdtemp(prefix=f".procc-{os.getpid()}-", dir=folder)
-        self._private[folder] = private
+        with _signals_deferred():     # made and remembered together: a Ctrl-C cannot leak it
+            private = tempfile.mkdtemp(prefix=f".procc-{os.getpid()}-", dir=folder)
+            self._private[folder] = private
         return private
 
     def commit(self) -> None:
@@ -238,15 +239,16 @@ class Staging:
     def discard(self) -> None:
         """Remove every temporary file and folder (and, unless committed, the folders made
         for the outputs that are still empty)."""
-        for private in self._private.values():
-            shutil.rmtree(private, ignore_errors=True)
-        self._private.clear()
-        self._files.clear()
-        if not self._done:
-            for folder in reversed(self._made):
-                with contextlib.suppress(OSError):
-                    os.rmdir(folder)
-        self._made.clear()
+        with _signals_deferred():     # a second Ctrl-C cannot stop the clean-up half way
+            for private in self._private.values():
+                shutil.rmtree(private, ignore_errors=True)
+            self._private.clear()
+            self._files.clear()
+            if not self._done:
+                for folder in reversed(self._made):
+                    with contextlib.suppress(OSError):
+                        os.rmdir(folder)
+            self._made.clear()
 
 
 def put(path: str, data: bytes) -> None:

@@ -139,32 +139,33 @@ _SPAN_FIELDS = ("path", "line", "column", "end_line", "end_column")
 
 def _constructors(plain: tuple[type, ...], spanned: tuple[type, ...]) -> dict[str, Any]:
     """Constructors of frozen, slotted dataclasses that set the fields directly (the same
-    objects as ``cls(...)``, at half the cost), made with one ``exec``: ``Num(value, span)``
-    for each class of ``plain``, and ``NumAt(value, path, line, column, end_line, end_column)``
-    for each of ``spanned``, which makes the node and its span in one call."""
-    env: dict[str, Any] = {"_new": object.__new__}
-    lines: list[str] = []
-    for cls in {SourceSpan, *plain, *spanned}:
-        env[f"class_{cls.__name__}"] = cls
-        for f in cls.__dataclass_fields__:  # type: ignore[attr-defined]
-            env[f"_{cls.__name__}_{f}"] = cls.__dict__[f].__set__
+    objects as ``cls(...)``, for less than ``cls(...)`` costs): ``Num(value, span)`` for each
+    class of ``plain``, and ``NumAt(value, path, line, column, end_line, end_column)`` for
+    each of ``spanned``, which makes the node and its span in one call."""
+    new = object.__new__
 
-    def sets(cls: type, obj: str, values: list[str]) -> list[str]:
-        return [f"    _{cls.__name__}_{f}({obj}, {v})"
-                for f, v in zip(cls.__dataclass_fields__, values)]  # type: ignore[attr-defined]
+    def maker(cls: type) -> Callable[..., Any]:
+        setters = tuple(cls.__dict__[f].__set__
+                        for f in cls.__dataclass_fields__)  # type: ignore[attr-defined]
 
-    for cls in plain:
-        fields = list(cls.__dataclass_fields__)  # type: ignore[attr-defined]
-        lines += [f"def {cls.__name__}({', '.join(fields)}):", f"    o = _new(class_{cls.__name__})",
-                  *sets(cls, "o", fields), "    return o"]
+        def make(*values: Any) -> Any:
+            o = new(cls)
+            for put, v in zip(setters, values):
+                put(o, v)
+            return o
+        return make
+
+    out: dict[str, Any] = {cls.__name__: maker(cls) for cls in {SourceSpan, *plain, *spanned}}
+    span = out["SourceSpan"]
+    n = len(_SPAN_FIELDS)
+
+    def with_span(make: Callable[..., Any]) -> Callable[..., Any]:
+        def make_at(*values: Any) -> Any:
+            return make(*values[:-n], span(*values[-n:]))
+        return make_at
     for cls in spanned:
-        fields = list(cls.__dataclass_fields__)[:-1]  # type: ignore[attr-defined]
-        lines += [f"def {cls.__name__}At({', '.join(fields + list(_SPAN_FIELDS))}):",
-                  "    s = _new(class_SourceSpan)", *sets(SourceSpan, "s", list(_SPAN_FIELDS)),
-                  f"    o = _new(class_{cls.__name__})", *sets(cls, "o", fields + ["s"]),
-                  "    return o"]
-    exec("\n".join(lines), env)
-    return env
+        out[f"{cls.__name__}At"] = with_span(out[cls.__name__])
+    return out
 
 
 _C = _constructors(

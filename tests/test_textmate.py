@@ -70,6 +70,7 @@ def test_package_json_contributes_the_language() -> None:
     assert conf["comments"] == {"lineComment": "//", "blockComment": ["/*", "*/"]}
 
 
+@needs_node
 def test_extension_js_is_valid_javascript() -> None:
     node = _node()
     out = subprocess.run([node, "--check", str(EDITORS / "vscode" / "extension.js")],
@@ -79,11 +80,14 @@ def test_extension_js_is_valid_javascript() -> None:
     assert 'require("vscode-languageclient/node")' in js and '["lsp"]' in js
 
 
+# the TextMate grammar is tokenized with vscode-textmate, which runs on Node.js
+needs_node = pytest.mark.skipif(shutil.which("node") is None, reason="node is not installed")
+needs_vim = pytest.mark.skipif(shutil.which("vim") is None, reason="vim is not installed")
+
+
 def _node() -> str:
     node = shutil.which("node")
-    if node is None:
-        pytest.skip("node is not installed: the TextMate grammar is tokenized with "
-                    "vscode-textmate, which runs on Node.js")
+    assert node is not None
     return node
 
 
@@ -116,6 +120,7 @@ def _problems(path: Path, lines: list[list[list[Any]]]) -> list[str]:
     return bad
 
 
+@needs_node
 def test_every_example_tokenizes_with_every_character_scoped() -> None:
     assert len(FILES) > 30
     result = _tokenize(FILES)
@@ -129,6 +134,7 @@ def _scopes_of(tokens: list[list[Any]], line: str, piece: str, nth: int = 0) -> 
     return found[nth][1:]
 
 
+@needs_node
 def test_sample_scopes(tmp_path: Path) -> None:
     f = tmp_path / "sample.proc"
     f.write_text(SAMPLE)
@@ -168,10 +174,10 @@ def test_sample_scopes(tmp_path: Path) -> None:
     assert scope(13, "rgb") == "support.function.builtin.proc"
 
 
+@needs_vim
 def test_vim_syntax_loads_and_colours(tmp_path: Path) -> None:
     vim = shutil.which("vim")
-    if vim is None:
-        pytest.skip("vim is not installed")
+    assert vim is not None
     f = tmp_path / "sample.proc"
     f.write_text(SAMPLE)
     out = tmp_path / "groups.txt"

@@ -45,6 +45,11 @@ def _make_syntax() -> Any:
     return mod
 
 
+# the TextMate grammar is tokenized with vscode-textmate, which runs on Node.js
+needs_node = pytest.mark.skipif(shutil.which("node") is None, reason="node is not installed")
+needs_vim = pytest.mark.skipif(shutil.which("vim") is None, reason="vim is not installed")
+
+
 def test_syntax_files_are_up_to_date() -> None:
     """`python editors/make_syntax.py` has been run since the grammar last changed."""
     ms = _make_syntax()
@@ -80,9 +85,6 @@ def test_extension_js_is_valid_javascript() -> None:
     assert 'require("vscode-languageclient/node")' in js and '["lsp"]' in js
 
 
-# the TextMate grammar is tokenized with vscode-textmate, which runs on Node.js
-needs_node = pytest.mark.skipif(shutil.which("node") is None, reason="node is not installed")
-needs_vim = pytest.mark.skipif(shutil.which("vim") is None, reason="vim is not installed")
 
 
 def _node() -> str:

@@ -16,7 +16,7 @@ material hot { color [2, 0, 0] }
 scene { camera { at [0, 2, -5]  look_at [0, 2] } }
 particles p {
   emitter point { count 10 }
-  collide box(1)
+  collide blob(1)
 }
 lsystem l {
   axiom F
@@ -33,7 +33,7 @@ place l
 EXPECTED = [
     (2, 16, "colour components must be between 0 and 1"),
     (3, 41, "'look_at' must be a 3-vector like [1, 2, 3], got a vector of 2"),
-    (6, 11, "cannot collide with box"),
+    (6, 11, "cannot collide with blob"),
     (12, 16, "unknown material 'nothere'"),
     (14, 14, "'sphere radius' must be a number, got the string 'big'"),
     (15, 23, "module 'materials' has no member 'barkk'"),
@@ -66,7 +66,7 @@ def test_each_mistake_alone_fails_check_as_it_fails_compile(proc_file: ProcFile,
     for i, snippet in enumerate(["place sphere([1, 2])\n",
                                  "scene { camera { look_at [0, 2] } }\n",
                                  'import "materials"\nplace box(1) material materials.barkk\n',
-                                 "particles p { emitter point { count 1 }\n collide box(1) }\n"
+                                 "particles p { emitter point { count 1 }\n collide blob(1) }\n"
                                  "place p\n",
                                  "material m { color [0.5, 0.5] }\nplace sphere(1) material m\n",
                                  "place sphere(1 / 0)\n"]):

@@ -200,12 +200,15 @@ def test_a_terrain_kill_collider_removes_what_reaches_it(tmp_path: Path) -> None
     assert res.x.shape[0] == 0
 
 
-def test_only_terrains_are_declared_colliders(tmp_path: Path) -> None:
+def test_a_declared_rock_is_a_collider(tmp_path: Path) -> None:
+    # a particle dropped on a rock comes to rest on it instead of falling through
     path = tmp_path / "r.proc"
-    path.write_text("rock stone { size 1 }\nparticles p { emitter point { count 1 }\n"
-                    "  collide stone }\nplace p\n", encoding="utf-8")
-    with pytest.raises(EvalError, match="only terrains"):
-        procc.build(str(path))
+    path.write_text("rock stone { size 1 }\nparticles p {\n"
+                    "  emitter point(center: [0, 3, 0]) { count 1 }\n  force gravity\n"
+                    "  collide stone { restitution 0  friction 1 }\n  dt 1/200  duration 1.2\n}\n"
+                    "place p\n", encoding="utf-8")
+    state = procc.evaluator(str(path)).built["p"].extra["state"]
+    assert 0.4 < state.x[0][1] < 0.5 and abs(state.v[0][1]) < 1e-6
 
 
 def test_a_pinned_particle_is_an_immovable_wall_for_collisions(tmp_path: Path) -> None:

@@ -497,7 +497,7 @@ def test_too_many_steps_is_an_error(tmp_path: Path) -> None:
     ("emitter point { count 5  spawn on death { } }", "spawn needs a count", 2),
     ("emitter point { count 5  spawn on birth 2 { } }", "unknown spawn event 'birth'", 2),
     ("emitter point { count 5 }\n  drag 0.1", "drag is a force", 3),
-    ("emitter point { count 5 }\n  collide box(1)", "cannot collide with box", 3),
+    ("emitter point { count 5 }\n  collide blob(1)", "cannot collide with blob", 3),
     ("emitter point { count 5 }\n  render glitter", "unknown particle rendering 'glitter'", 3),
     ("emitter point { count 5 }\n  force vortex(center: [0, 0, 0], spin: 2)",
      "has no parameter 'spin'", 3),

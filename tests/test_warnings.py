@@ -73,6 +73,7 @@ def test_the_stdlib_tree_bends_without_a_warning(tmp_path: Path) -> None:
 
 # ---- cloth ------------------------------------------------------------------------------------
 
+# the terrain of the quiet case below
 SPIKES = """terrain spikes { size [4, 1, 4]  resolution 129  height 3 * abs(sin(2000 * x) * sin(2000 * z)) }
 cloth sheet {
   grid 16 x 16  spacing 0.15  at [-1.1, 3.5, -1.1]  axes [1, 0, 0] [0, 0, 1]
@@ -86,15 +87,28 @@ place sheet
 """
 
 
-def test_a_cloth_that_blows_up_on_a_steep_terrain_is_a_warning(tmp_path: Path) -> None:
-    scene = _build(tmp_path, SPIKES)
+# a cloth pinned inside a box: the pin cannot leave it and its neighbours are pushed out
+BLOWUP = """cloth sheet {
+  grid 16 x 16  spacing 0.05  at [0, 1, 0]
+  pin [[0, 0]]
+  springs { structural 300  shear 100  bend 1  damping 0.3 }
+  force gravity [0, -9.81, 0]
+  collide box(0.6) at [0, 1, 0]
+  integrator implicit  dt 1/60  duration 0.5
+}
+place sheet
+"""
+
+
+def test_a_cloth_that_blows_up_is_a_warning(tmp_path: Path) -> None:
+    scene = _build(tmp_path, BLOWUP)
     (st,) = [s for s in scene.stats if s["kind"] == "cloth"]
     peak = st["peak_stretch"]
     assert peak > 2.0                                  # the number is still reported
     (w,) = scene.warnings
     assert w.message.startswith(f"cloth 'sheet' blew up: a structural spring reached "
                                 f"{peak + 1:.3g} times its rest length (peak_stretch {peak:.3g}")
-    assert (w.span.line, w.span.column) == _where(SPIKES, "sheet")
+    assert (w.span.line, w.span.column) == _where(BLOWUP, "sheet")
     assert w.span.end_column == w.span.column + len("sheet")
     assert "smaller dt" in w.hint and "substeps" in w.hint and "stretch_limit 0.1" in w.hint
 

@@ -3,7 +3,7 @@
 A cloth is a grid (``grid NX x NY``, ``spacing``, ``axes``, pinned by edge words or grid points)
 or any triangle mesh (``shape disc(…)``, a primitive or a declared object, pinned by words or
 vertex ids), with springs, the forces gravity, drag and wind, obstacles (planes, spheres,
-terrains) and optional self-collision.  It is read into a
+solids, meshes, declared objects, terrains) and optional self-collision.  It is read into a
 :class:`procc.compiler.kernels.cloth.ClothSpec` and run by
 :func:`procc.compiler.kernels.cloth.simulate_cloth`.
 """
@@ -22,12 +22,14 @@ from procc.compiler.generators import declare
 from procc.compiler import ir
 from procc.compiler.plugin import Built, GenContext, generator
 from procc.compiler.expr import CallValue, did_you_mean
-from procc.compiler.generators.particles import (COLLIDE_BLOCK, FORCE_WORDS, Entry, bbox,
+from procc.compiler.generators.particles import (COLLIDE_BLOCK, COLLIDE_MODIFIERS, FORCE_WORDS,
+                                                 Entry, bbox,
                                                  bind_call, collide_shape, entries, force_values,
                                                  num_arg, particle_ids, read_material, read_steps,
-                                                 style_value, surface_mesh, terrain_collider,
+                                                 static_collider, style_value, surface_mesh,
                                                  vec_arg)
 from procc.compiler.kernels import cloth
+from procc.compiler.kernels.collide import PlaneCollider, SphereCollider
 from procc.compiler.props import Props, as_vec
 from procc.dsl import ast
 from procc.errors import EvalError, LimitExceeded, SourceSpan, warn
@@ -36,13 +38,17 @@ from procc.errors import EvalError, LimitExceeded, SourceSpan, warn
 # `pin center` reaches the checker as `pin` + `center` (a property word) and is joined again.
 CLOTH = declare("cloth", {
     **FORCE_WORDS, "integrator": "implicit", "grid": None, "shape": None, "spacing": 0.05,
-    "at": (0.0, 0.0, 0.0), "axes": None, "pin": None, "springs": None, "stretch_limit": None,
+    "at": None, "axes": None, "pin": None, "springs": None, "stretch_limit": None,
     "mass": 0.01, "substeps": 1, "color": None, "center": None, "pressure": 0.0,
+    "rotate": None,                   # places a collider, as at and scale do after collide
 }, blocks={"springs": {k: None for k in ("structural", "shear", "bend", "damping")},
-           "collide": COLLIDE_BLOCK},
+           "collide": COLLIDE_BLOCK, **{k: COLLIDE_BLOCK for k in COLLIDE_MODIFIERS}},
    symbolic={"force", "collide", "integrator", "material", "pin", "shape"},
    runtime={("cloth", "color"): {"u", "v"}})        # per-vertex cloth colours
 
+
+_AT = (0.0, 0.0, 0.0)     # where a cloth is without `at` (the schema's `at` is also a
+                          # collider's placement, which takes a block)
 
 # Peak bytes of a cloth simulation per vertex (measured: about 3,800 between 150 x 150 and
 # 300 x 300 grids): springs, the implicit integrator's sparse system, frames, collisions.
@@ -112,30 +118,37 @@ def _nonneg(v: float, span: SourceSpan, what: str) -> float:
 
 
 def _cloth_obstacles(ctx: GenContext, p: Props, ents: list[Entry]) -> tuple[Any, ...]:
+    """The obstacles of ``collide …`` entries: planes and spheres as the cloth kernel's own,
+    every other collider (solids, meshes, objects, terrains) as the particles' (its friction
+    is used; cloth contact is inelastic)."""
     out: list[Any] = []
     for ent in ents:
+        if ent.key == "rotate":
+            raise EvalError("'rotate' places a collider: write it after the collider's shape, "
+                            "on its line (collide box(1) rotate [0, 30, 0] { … })", ent.span)
         if ent.key != "collide":
             continue
-        name, b, span = collide_shape(p, ent)
+        cs = collide_shape(ctx, p, ent)
         body = p.sub(ent.block, ent.span)
-        takes = "radius" if name == "self" else "friction"
-        for bad in ("restitution", "kill", "radius", "friction"):
-            if bad != takes and body.has(bad):
-                what = "cloth self-collision" if name == "self" else "a cloth collision"
-                raise EvalError(f"{what} takes {takes} only, not {bad}", body.item(bad).span)
-        if name == "self":
+        takes = ("radius",) if cs.kind == "self" else ("friction", "margin")
+        for bad in ("restitution", "kill", "radius", "friction", "margin"):
+            if bad not in takes and body.has(bad):
+                what = "cloth self-collision" if cs.kind == "self" else "a cloth collision"
+                also = " (and margin)" if len(takes) > 1 else ""
+                raise EvalError(f"{what} takes {takes[0]} only{also}, not {bad}",
+                                body.item(bad).span)
+        if cs.kind == "self":
             continue                      # read by _cloth_self
         fr = body.num("friction", 0.0, lo=0.0)
-        if name == "terrain":
-            out.append(terrain_collider(ctx, b["object"], span, 0.0, fr, False))
-        elif name == "plane":
-            out.append(cloth.PlaneObstacle(vec_arg(b, "normal", span, "plane", (0.0, 1.0, 0.0)),
-                                           num_arg(b, "offset", span, "plane", 0.0), fr))
-        else:
-            if b.get("inside"):
-                raise EvalError("a cloth collides with the outside of a sphere", span)
-            out.append(cloth.SphereObstacle(vec_arg(b, "center", span, "sphere"),
-                                            num_arg(b, "radius", span, "sphere"), fr))
+        if cs.kind == "sphere" and cs.args.get("inside"):
+            raise EvalError("a cloth collides with the outside of a sphere", cs.span)
+        col = static_collider(ctx, cs, 0.0, fr, False, body.num("margin", 0.0, lo=0.0))
+        if isinstance(col, PlaneCollider):
+            col = cloth.PlaneObstacle(col.normal, col.offset, fr)
+        elif isinstance(col, SphereCollider):
+            col = cloth.SphereObstacle(col.center, col.radius, fr)
+        if col is not None:
+            out.append(col)
     return tuple(out)
 
 
@@ -155,6 +168,8 @@ def _cloth_self(p: Props, ents: list[Entry], edge: float) -> float | None:
 def read_cloth(ctx: GenContext) -> tuple[cloth.ClothSpec, list[Entry]]:
     p = ctx.props
     ents = entries(ctx.decl.body, ())
+    placing = {id(it) for ent in ents for it in ent.joined}   # `at` of a collider, not the cloth's
+    p.entries = [e for e in p.entries if id(e) not in placing]
     for ent in ents:
         if ent.key == "center":
             raise EvalError("'center' is not a cloth property (pin center pins the middle "
@@ -196,7 +211,7 @@ def read_cloth(ctx: GenContext) -> tuple[cloth.ClothSpec, list[Entry]]:
     spacing = p.num("spacing", lo=0.0, lo_open=True)
     spec = cloth.ClothSpec(
         nx=nx, ny=ny, spacing=spacing,
-        origin=tuple(float(c) for c in p.vec("at")),
+        origin=tuple(float(c) for c in p.vec("at", _AT)),
         u_axis=tuple(float(c) for c in u), v_axis=tuple(float(c) for c in v),
         pins=_pins(p, ents, nx, ny), self_collision=_cloth_self(p, ents, spacing),
         **_cloth_common(ctx, ents, name))
@@ -266,7 +281,7 @@ def _cloth_mesh(ctx: GenContext, name: str) -> tuple[np.ndarray, np.ndarray]:
                             f"{ctx.options.max_particles:,}", span,
                             hint="use a coarser shape, or raise the limit with --max-particles N")
     ctx.budget(CLOTH_BYTES_PER_VERTEX * n, span, "its shape's vertex count")
-    return verts + p.vec("at"), faces
+    return verts + p.vec("at", _AT), faces
 
 
 def _mesh_pins(p: Props, ents: list[Entry], verts: np.ndarray, faces: np.ndarray

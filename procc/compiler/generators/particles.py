@@ -12,6 +12,7 @@ shared with cloth (:mod:`procc.compiler.generators.cloth`) lives here too.
 from __future__ import annotations
 
 import copy
+import dataclasses
 import json
 import math
 from dataclasses import dataclass, field
@@ -22,14 +23,16 @@ import numpy as np
 from procc import progress
 from procc.compiler.generators import Schema, declare
 from procc.compiler import ir
-from procc.compiler.evaluate import make_primitive
+from procc.compiler.evaluate import make_primitive, transform_of
 from procc.compiler.plugin import Built, GenContext, Unbuilt, generator
 from procc.compiler.expr import (EXTERNAL_FUNCS, CallValue, Compiled, Ctx, ExprCompiler, Symbol,
                                  Value, describe, did_you_mean)
 from procc.compiler.generators.terrain import TerrainSampler
 from procc.compiler.kernels import forces
 from procc.compiler.kernels import particles
-from procc.compiler.kernels.collide import PlaneCollider, SphereCollider
+from procc.compiler.kernels import sdf
+from procc.compiler.kernels.collide import (MeshCollider, PlaneCollider, SolidCollider,
+                                           SphereCollider)
 from procc.compiler.kernels.heightfield import HeightfieldCollider
 from procc.compiler.kernels.integrate import Integrator
 from procc.compiler.kernels.particles import Colliders, SimResult
@@ -48,13 +51,18 @@ FORCE_WORDS = {"force": None, "collide": None, "integrator": None, "dt": None, "
 EMITTER_BLOCK: Schema = {k: None for k in ("rate", "count", "lifetime", "velocity", "speed", "mass",
                                            "size", "color", "inherit", "seed", "spawn")}
 EMITTER_BLOCK["spawn"] = EMITTER_BLOCK      # sub-emitters nest: spawn on death { … spawn … }
-COLLIDE_BLOCK: Schema = {"restitution": None, "friction": None, "kill": None, "radius": None}
+COLLIDE_BLOCK: Schema = {"restitution": None, "friction": None, "kill": None, "radius": None,
+                         "margin": None}
+# `collide box(1) at [0, 1, 0] rotate [0, 30, 0] { … }`: a collider's placement, whose last
+# word takes the collider's block
+COLLIDE_MODIFIERS = ("at", "rotate", "scale")
 
 PARTICLES = declare("particles", {
     **FORCE_WORDS, "integrator": "rk4", "render": None, "spawn": None, "emitter": None,
     "speed": None, "radius": None, "damping": None, "pin": None, "color_by": None,
-    "height": None,
-}, blocks={"emitter": EMITTER_BLOCK, "collide": COLLIDE_BLOCK, "spawn": EMITTER_BLOCK},
+    "height": None, "at": None, "rotate": None,     # at, rotate (and scale) place a collider
+}, blocks={"emitter": EMITTER_BLOCK, "collide": COLLIDE_BLOCK, "spawn": EMITTER_BLOCK,
+           **{k: COLLIDE_BLOCK for k in COLLIDE_MODIFIERS}},
    symbolic={"force", "collide", "integrator", "material", "render", "spawn", "emitter", "pin",
              "color_by"})
 
@@ -73,12 +81,18 @@ class Entry:
     block: ast.Block | None
     span: SourceSpan
     options: dict[str, tuple[ast.Expr, SourceSpan]] = field(default_factory=dict)
+    # a collider's placement (`collide box(1) at [0, 1, 0] rotate [0, 30, 0]`): key, value,
+    # where, in the written order, and the items it was read from
+    modifiers: list[tuple[str, ast.Expr, SourceSpan]] = field(default_factory=list)
+    joined: list[ast.Item] = field(default_factory=list)
 
 
 def entries(block: ast.Block | None, force_options: tuple[str, ...] = _FORCE_OPTIONS
             ) -> list[Entry]:
-    """The items of ``block`` with ``force drag k`` / ``material water`` joined into one entry
-    and ``scale`` / ``speed`` / ``radius`` after a force attached to that force.
+    """The items of ``block`` with ``force drag k`` / ``material water`` joined into one entry,
+    ``scale`` / ``speed`` / ``radius`` after a force attached to that force, and ``at`` /
+    ``rotate`` / ``scale`` on the line of a ``collide`` (before its block) attached to that
+    collider.
 
     Property words are keywords where a property may start, so ``force drag 0.02`` reaches the
     compiler as an empty ``force`` followed by ``drag 0.02``."""
@@ -94,6 +108,13 @@ def entries(block: ast.Block | None, force_options: tuple[str, ...] = _FORCE_OPT
             last.args = [ast.Name((e.key,), e.key_span)] + [a.value for a in e.args]
             last.block = e.block
             continue
+        if last is not None and _collider_modifier(last, e):
+            if len(e.args) != 1:
+                raise EvalError(f"'{e.key}' of a collider takes one value", e.span)
+            last.modifiers.append((e.key, e.args[0].value, e.span))
+            last.joined.append(e)
+            last.block = e.block
+            continue
         if e.key in force_options and last is not None and last.key == "force":
             if len(e.args) != 1 or e.block is not None:
                 raise EvalError(f"'{e.key}' of a force takes one value", e.span)
@@ -101,6 +122,16 @@ def entries(block: ast.Block | None, force_options: tuple[str, ...] = _FORCE_OPT
             continue
         out.append(Entry(e.key, [a.value for a in e.args], e.block, e.span))
     return out
+
+
+def _collider_modifier(last: Entry, e: ast.Item) -> bool:
+    """``e`` places the collider ``last``: ``at`` / ``rotate`` / ``scale`` on the same line,
+    with no block given yet."""
+    if last.key != "collide" or e.key not in COLLIDE_MODIFIERS or last.block is not None \
+            or not last.args:
+        return False
+    end = last.modifiers[-1][2] if last.modifiers else last.args[-1].span
+    return e.span.line == end.end_line
 
 
 def style_value(p: Props, e: ast.Expr, words: Any) -> Value:
@@ -642,54 +673,247 @@ def _id_springs(b: dict[str, Value], span: SourceSpan, what: str, damping: float
                             np.full(n, damping))
 
 
-def collide_shape(p: Props, ent: Entry) -> tuple[str, dict[str, Value], SourceSpan]:
+_SOLIDS = ("box", "cylinder", "cone", "torus")
+_COLLIDER_CALLS: dict[str, tuple[str, ...]] = {
+    "plane": ("normal", "offset"), "sphere": ("center", "radius", "inside"), "self": ()}
+_COLLIDER_WORDS = (*_COLLIDER_CALLS, *_SOLIDS, "mesh")
+_COLLIDER_HINT = ("colliders: plane(normal, offset), sphere(center, radius), box(size), "
+                  "cylinder(h, r), cone(h, r1, r2), torus(R, r), mesh(\"file\"), self, or the "
+                  "name of a terrain or another object")
+# Peak bytes of a mesh collider's signed-distance grid while it is made (its arrays, the
+# triangle lists near the surface and the temporaries of one chunk of pairs).
+_MESH_COLLIDER_BYTES = sdf.MAX_NODES * 64 + 200 * 1024 * 1024
+
+
+@dataclass
+class ColliderShape:
+    """What one ``collide …`` names.
+
+    ``kind`` is ``plane``, ``sphere`` or ``self`` (``args`` by parameter name), ``solid``
+    (``shape``: the primitive's IR), ``mesh`` (``shape``: the read mesh) or ``object`` (``value``:
+    a declared object); ``matrix`` is the placement written after it (``at``, ``rotate``,
+    ``scale``), None without one."""
+
+    kind: str
+    name: str
+    span: SourceSpan
+    args: dict[str, Value] = field(default_factory=dict)
+    shape: ir.Shape | None = None
+    value: Value = None
+    matrix: np.ndarray | None = None
+
+
+def collide_shape(ctx: GenContext, p: Props, ent: Entry) -> ColliderShape:
+    """The shape and placement of a ``collide`` entry, checked."""
     if not ent.args:
         raise EvalError("collide needs a shape: collide plane([0, 1, 0], 0)", ent.span)
-    v = style_value(p, ent.args[0], ("plane", "sphere", "self"))
-    span = ent.args[0].span
+    if len(ent.args) > 1:
+        raise EvalError("collide takes one shape, then its placement (at, rotate, scale) and a "
+                        "block: collide box(1) at [0, 0.5, 0] { friction 0.5 }", ent.args[1].span)
+    for it in ent.block.entries if ent.block is not None else ():   # a placement's block
+        if not isinstance(it, ast.Item) or it.key in COLLIDE_BLOCK:     # is not checked before
+            continue
+        first = it.args[0].value if it.key is None and it.args else None
+        word, where = (it.key, it.key_span) if it.key is not None else (
+            (first.dotted, first.span) if isinstance(first, ast.Name) else (None, it.span))
+        if word is None:
+            raise EvalError("a value without a property name in collide", where,
+                            hint=f"properties here: {', '.join(COLLIDE_BLOCK)}")
+        raise EvalError(f"unknown property '{word}' in collide", where,
+                        hint=did_you_mean(word, list(COLLIDE_BLOCK)) or
+                        f"properties here: {', '.join(COLLIDE_BLOCK)}")
+    e = ent.args[0]
+    span = e.span
+    v = style_value(p, e, _COLLIDER_WORDS)
+    matrix = None
+    for key, expr, mspan in ent.modifiers:
+        m = transform_of(key, p.value(expr), expr.span)
+        matrix = m if matrix is None else m @ matrix
     if isinstance(v, (DeclRef, DeclInstance)):
-        return "terrain", {"object": v}, span
+        return ColliderShape("object", v.decl.name if isinstance(v, DeclRef) else v.ref.decl.name,
+                             span, value=v, matrix=matrix)
     if isinstance(v, Symbol):
         v = CallValue(v.name, (), {}, span)
-    params = {"plane": ("normal", "offset"), "sphere": ("center", "radius", "inside"),
-              "self": ()}
-    if not isinstance(v, CallValue) or v.name not in params:
+    if not isinstance(v, CallValue) or v.name not in _COLLIDER_WORDS:
         shown = v.name if isinstance(v, CallValue) else describe(v)
+        scope = ctx.ev.scopes.get(ctx.ev.program.main)
+        names = [*_COLLIDER_WORDS, *(scope.decls if scope is not None else ())]
         raise EvalError(f"cannot collide with {shown}", span,
-                        hint="colliders: plane(normal, offset), sphere(center, radius), self, "
-                             "or a terrain's name")
-    return v.name, bind_call(v.name, params[v.name], list(v.args), list(v.kwargs.items()),
-                             span), span
+                        hint=(did_you_mean(shown, names) if isinstance(v, CallValue) else None)
+                        or _COLLIDER_HINT)
+    if v.name in _COLLIDER_CALLS:
+        if v.name == "self" and matrix is not None:
+            raise EvalError("collide self has no placement", ent.modifiers[0][2])
+        return ColliderShape(v.name, v.name, span, args=bind_call(
+            v.name, _COLLIDER_CALLS[v.name], list(v.args), list(v.kwargs.items()), span),
+            matrix=matrix)
+    n = len(v.args) + len(v.kwargs)
+    shape = make_primitive(v.name, list(v.args), dict(v.kwargs), span, [span] * n,
+                           ctx.ev.program.main)
+    return ColliderShape("mesh" if v.name == "mesh" else "solid", v.name, span, shape=shape,
+                         matrix=matrix)
 
 
-def terrain_collider(ctx: GenContext, v: Value, span: SourceSpan, restitution: float,
-                     friction: float, kill: bool) -> HeightfieldCollider:
-    """``collide hills``: the heightfield of a terrain declaration, in its own frame."""
+def _plane_placed(normal: tuple[float, float, float], offset: float, m: np.ndarray
+                  ) -> tuple[tuple[float, float, float], float]:
+    """The plane ``n · x = offset`` moved by ``m`` (normals move by the inverse transpose)."""
+    n = np.asarray(normal, float) / np.linalg.norm(normal)
+    a, t = m[:3, :3], m[:3, 3]
+    n2 = np.linalg.solve(a.T, n)
+    n2 = n2 / np.linalg.norm(n2)
+    point = a @ (n * offset) + t
+    return (float(n2[0]), float(n2[1]), float(n2[2])), float(n2 @ point)
+
+
+def _mesh_sdf(ctx: GenContext, placed: ir.Placed, span: SourceSpan, what: str) -> sdf.MeshSDF:
+    """The signed-distance grid of a placed shape's solid (its manifold3d mesh)."""
+    from procc import meshing            # manifold3d: only when a scene needs it
+    from procc.errors import BackendError
+    ctx.budget(_MESH_COLLIDER_BYTES, span, "the collider (simplify the shape)",
+               f"collider {what}")
+    scene = ir.Scene(declarations=dict(ctx.ev.declarations),
+                     max_triangles=ctx.options.max_triangles)
+    try:
+        v, f = meshing.mesh_arrays(meshing.ManifoldBuilder(scene).build(placed))
+    except BackendError as err:
+        raise EvalError(f"cannot collide with {what}: {err.message}", span,
+                        hint="a collider must be a closed solid") from None
+    if f.shape[0] == 0:
+        raise EvalError(f"cannot collide with {what}: it has no volume", span)
+    try:
+        return sdf.MeshSDF(v, f.astype(np.int64))
+    except ValueError as err:
+        raise EvalError(f"cannot collide with {what}: {err}", span) from None
+
+
+def _solid_or_mesh(ctx: GenContext, shape: ir.Shape, m: np.ndarray, span: SourceSpan,
+                   what: str, restitution: float, friction: float, kill: bool) -> Any:
+    """An exact solid collider for a primitive whose placement keeps it one (rotations, moves,
+    scales along its axes), else the signed-distance grid of its mesh (None in check mode)."""
+    params: tuple[float, ...] | None = None
+    if isinstance(shape, ir.Box):
+        params = tuple(shape.size)
+    elif isinstance(shape, ir.Sphere):
+        params = (shape.radius,)
+    elif isinstance(shape, ir.Cylinder):
+        params = (shape.height, shape.radius)
+    elif isinstance(shape, ir.Cone):
+        params = (shape.height, shape.r1, shape.r2)
+    elif isinstance(shape, ir.Torus):
+        params = (shape.major, shape.minor)
+    if params is not None:
+        solid = sdf.solid_from_matrix(type(shape).__name__.lower(), params, m)
+        if solid is not None:
+            return SolidCollider(solid, restitution, friction, kill)
+    if ctx.checking:
+        return None                      # check mode: the grid is not made
+    return MeshCollider(_mesh_sdf(ctx, ir.Placed(shape, m), span, what), restitution, friction,
+                        kill)
+
+
+def _object_collider(ctx: GenContext, cs: ColliderShape, restitution: float, friction: float,
+                     kill: bool) -> Any:
+    """``collide hills`` (a terrain: its heightfield) or ``collide table`` (any other
+    declared object: its solid, in its own frame, moved by the placement written after it)."""
+    v = cs.value
     if isinstance(v, DeclRef):
-        v = v.call_value([], {}, span)
-    name = ctx.ev.build(v, span)
-    sampler = ctx.ev.built[name].extra.get("sampler")
-    if not isinstance(sampler, TerrainSampler):
-        raise EvalError(f"cannot collide with '{name}': only terrains (and planes, spheres and "
-                        "the particles themselves) are colliders", span)
-    return HeightfieldCollider.from_sampler(sampler, restitution=restitution, friction=friction,
-                                            kill=kill)
+        v = v.call_value([], {}, cs.span)
+    name = ctx.ev.build(v, cs.span)
+    built = ctx.ev.built[name]
+    sampler = built.extra.get("sampler")
+    m = np.eye(4) if cs.matrix is None else cs.matrix
+    if isinstance(sampler, TerrainSampler):
+        if not np.allclose(m[:3, :3], np.eye(3), atol=1e-12):
+            raise EvalError(f"a terrain collider ('{name}') may be moved with at, not rotated "
+                            "or scaled", cs.span)
+        return HeightfieldCollider.from_sampler(sampler, center=tuple(float(c) for c in m[:3, 3]),
+                                                restitution=restitution, friction=friction,
+                                                kill=kill)
+    if built.extra.get("checked"):
+        return None                      # check mode: the object is a stand-in
+    placed = built.placed
+    return _solid_or_mesh(ctx, placed.shape, m @ placed.transform, cs.span, f"'{name}'",
+                          restitution, friction, kill)
+
+
+def static_collider(ctx: GenContext, cs: ColliderShape, restitution: float, friction: float,
+                    kill: bool, margin: float = 0.0) -> Any:
+    """The kernel collider of a ``collide`` entry other than ``self``, its surface moved out by
+    ``margin`` (None in check mode for a collider whose signed-distance grid would have to be
+    made)."""
+    col = _static_collider(ctx, cs, restitution, friction, kill)
+    if margin == 0.0 or col is None:
+        return col
+    if isinstance(col, PlaneCollider):
+        return dataclasses.replace(col, offset=col.offset + margin)
+    if isinstance(col, SphereCollider):
+        radius = col.radius - margin if col.inside else col.radius + margin
+        if radius <= 0.0:
+            raise EvalError(f"collide sphere: a margin of {margin:g} leaves no room inside a "
+                            f"sphere of radius {col.radius:g}", cs.span)
+        return dataclasses.replace(col, radius=radius)
+    if isinstance(col, HeightfieldCollider):
+        cx, cy, cz = col.center
+        return dataclasses.replace(col, center=(cx, cy + margin, cz))
+    return dataclasses.replace(col, margin=margin)
+
+
+def _static_collider(ctx: GenContext, cs: ColliderShape, restitution: float, friction: float,
+                     kill: bool) -> Any:
+    m = cs.matrix
+    span = cs.span
+    try:
+        if cs.kind == "object":
+            return _object_collider(ctx, cs, restitution, friction, kill)
+        if cs.kind == "plane":
+            normal = vec_arg(cs.args, "normal", span, "plane", (0.0, 1.0, 0.0))
+            offset = num_arg(cs.args, "offset", span, "plane", 0.0)
+            if not np.linalg.norm(normal) > 0.0:
+                raise EvalError("collide plane: the normal must not be zero", span)
+            if m is not None:
+                normal, offset = _plane_placed(normal, offset, m)
+            return PlaneCollider(normal, offset, restitution, friction, kill)
+        if cs.kind == "sphere":
+            center = np.array(vec_arg(cs.args, "center", span, "sphere"))
+            radius = num_arg(cs.args, "radius", span, "sphere")
+            inside = bool(cs.args.get("inside", False))
+            if m is not None:
+                solid = sdf.solid_from_matrix("sphere", (radius,), m @ ir.translate(center)) \
+                    if radius > 0 else None
+                if solid is None:
+                    if inside:
+                        raise EvalError("a sphere kept inside (inside: on) may be moved, turned "
+                                        "and scaled evenly, not stretched", span)
+                    return _solid_or_mesh(ctx, ir.Sphere(radius), m @ ir.translate(center),
+                                          span, "the sphere", restitution, friction, kill)
+                center, radius = solid.translation, solid.params[0]
+            return SphereCollider(tuple(float(c) for c in center), radius, inside, restitution,
+                                  friction, kill)
+        assert cs.shape is not None
+        what = f"the {cs.name}"
+        return _solid_or_mesh(ctx, cs.shape, np.eye(4) if m is None else m, span, what,
+                              restitution, friction, kill)
+    except ValueError as err:
+        raise EvalError(f"collide {cs.name}: {err}", span) from None
 
 
 def read_colliders(ctx: GenContext, p: Props, ents: list[Entry], default_radius: float
                    ) -> Colliders:
     out = Colliders([])
     for ent in ents:
+        if ent.key in ("at", "rotate"):
+            raise EvalError(f"'{ent.key}' places a collider: write it after the collider's "
+                            "shape, on its line (collide box(1) at [0, 0.5, 0] { … })", ent.span)
         if ent.key != "collide":
             continue
-        name, b, span = collide_shape(p, ent)
+        cs = collide_shape(ctx, p, ent)
         body = p.sub(ent.block, ent.span)
         e = body.num("restitution", 1.0, lo=0.0, hi=1.0)
         fr = body.num("friction", 0.0, lo=0.0)
         kill = body.boolean("kill", False)
-        if name == "self":
-            if body.has("friction") or body.has("kill"):
-                it = body.item("friction") or body.item("kill")
+        if cs.kind == "self":
+            if body.has("friction") or body.has("kill") or body.has("margin"):
+                it = body.item("friction") or body.item("kill") or body.item("margin")
                 raise EvalError("collide self takes restitution and radius only", it.span)
             out.self_radius = body.num("radius", default_radius, lo=0.0, lo_open=True)
             out.self_restitution = e
@@ -697,20 +921,9 @@ def read_colliders(ctx: GenContext, p: Props, ents: list[Entry], default_radius:
         if body.has("radius"):
             raise EvalError("'radius' belongs to collide self (the particles' radius)",
                             body.item("radius").span)
-        try:
-            if name == "terrain":
-                out.static.append(terrain_collider(ctx, b["object"], span, e, fr, kill))
-            elif name == "plane":
-                out.static.append(PlaneCollider(vec_arg(b, "normal", span, "plane",
-                                                        (0.0, 1.0, 0.0)),
-                                                num_arg(b, "offset", span, "plane", 0.0), e, fr,
-                                                kill))
-            else:
-                out.static.append(SphereCollider(
-                    vec_arg(b, "center", span, "sphere"), num_arg(b, "radius", span, "sphere"),
-                    bool(b.get("inside", False)), e, fr, kill))
-        except ValueError as err:
-            raise EvalError(f"collide {name}: {err}", span) from None
+        col = static_collider(ctx, cs, e, fr, kill, body.num("margin", 0.0, lo=0.0))
+        if col is not None:
+            out.static.append(col)
     return out
 
 

@@ -27,7 +27,7 @@ import numpy as np
 import numpy.typing as npt
 
 from procc.compiler.kernels.arrays import FloatArray, IntArray, LazyModule, nonneg, positive, unit3, vec3
-from procc.compiler.kernels.collide import matching
+from procc.compiler.kernels.collide import MeshCollider, SolidCollider, matching, surface_contact
 from procc.compiler.kernels.forces import spring_blocks
 from procc.compiler.kernels.heightfield import HeightfieldCollider
 from procc.compiler.kernels.integrate import solve_spd
@@ -154,9 +154,13 @@ class PlaneObstacle:
     friction: float = 0.0
 
 
-# A terrain obstacle is a HeightfieldCollider (its friction is used; restitution and kill are
-# ignored: cloth contact is inelastic).
-Obstacle = Union[SphereObstacle, PlaneObstacle, HeightfieldCollider]
+# Terrains (HeightfieldCollider), placed solids (SolidCollider) and closed meshes
+# (MeshCollider) are the particles' colliders: their friction is used; restitution and kill
+# are ignored (cloth contact is inelastic).
+DistanceObstacle = Union[HeightfieldCollider, SolidCollider, MeshCollider]
+Obstacle = Union[SphereObstacle, PlaneObstacle, DistanceObstacle]
+_CLEARANCE_CAP = 0.25      # the most a terrain's bumps add to the margin, in structural edges
+_SLIDE_ROUNDS = 4          # Gauss–Newton steps of the stretch limit redone after contacts
 
 
 @dataclass(frozen=True, slots=True, eq=False)
@@ -181,7 +185,8 @@ class ClothSpec:
     pressure : gas pressure inside a closed mesh at its rest volume ``V0``; at volume ``V``
         it is ``pressure · V0 / V`` (isothermal ideal gas) and pushes each triangle along its
         outward normal with ``p · A``, a third to each vertex (a balloon).  0: none.
-    obstacles : spheres, planes and terrains (heightfields).
+    obstacles : spheres, planes, terrains (heightfields), placed solids and closed meshes
+        (the signed-distance colliders of :mod:`~procc.compiler.kernels.collide`).
     collision_margin : thickness kept between cloth and obstacles.
     self_collision : thickness kept between vertices of the cloth that no spring joins
         (vertex–vertex proximity, found on the neighbour grid every sub-step), or ``None``
@@ -691,6 +696,8 @@ class ClothModel:
         self.free = np.flatnonzero(~pinned)
         self.inv_mass = np.where(pinned, 0.0, 1.0 / self.mass)
         self._bump_maps: dict[int, tuple[FloatArray, float, float]] = {}
+        rest = self.springs.rest[self.springs.structural]
+        self.edge_length = float(rest.max()) if rest.size else 0.0
         pr = np.sort(self.springs.pairs, axis=1)
         self._spring_keys = np.unique(pr[:, 0] * self.n + pr[:, 1])
         self.rest_volume = 0.0
@@ -869,7 +876,8 @@ class ClothModel:
 
     # -- constraints -------------------------------------------------------------------------
 
-    def limit_stretch(self, x: FloatArray) -> FloatArray:
+    def limit_stretch(self, x: FloatArray, slide: tuple[IntArray, FloatArray] | None = None,
+                      iterations: int | None = None) -> FloatArray:
         """Stretch limiting: no structural spring may end longer than ``(1 + limit) L`` (Provot 1995).
 
         Provot's iterative correction is done as a fast projection (Goldenthal et al. 2007):
@@ -879,38 +887,79 @@ class ClothModel:
         springs over the limit and those within half the limit of it (which the correction
         would otherwise push over next), minus those of the latter whose multiplier comes out
         negative (a spring that would be held longer than it is); it makes the projection
-        converge in a few steps even when the whole cloth is over-stretched.  Returns ``(N, 3)``
-        positions.
+        converge in a few steps even when the whole cloth is over-stretched.  ``slide`` =
+        ``(ids, normals)``: vertices resting on an obstacle, which the correction moves only
+        along its surface (their weight ``W`` is ``(I - n nᵀ) / m``: a move into the obstacle
+        would be undone by it).  ``iterations`` caps the Gauss–Newton steps (default the
+        spec's ``stretch_iterations``).  Returns ``(N, 3)`` positions (``x`` itself when no
+        spring is over the limit).
         """
         limit = self.spec.stretch_limit
         s = self.springs
         if limit is None or not np.any(s.structural):
             return x
-        struct = np.flatnonzero(
-            s.structural & (self.inv_mass[s.pairs[:, 0]] + self.inv_mass[s.pairs[:, 1]] > 0.0)
-        )
+        w = self.inv_mass
+        struct = np.flatnonzero(s.structural & (w[s.pairs[:, 0]] + w[s.pairs[:, 1]] > 0.0))
+        weights = self._weights(slide)
         target = (1.0 + float(limit)) * s.rest[struct]
         near = (1.0 + 0.5 * float(limit)) * s.rest[struct]
         i, j = s.pairs[struct, 0], s.pairs[struct, 1]
         active = np.zeros(struct.size, dtype=bool)
-        x = x.copy()
-        for it in range(int(self.spec.stretch_iterations)):
+        given = x
+        rounds = int(self.spec.stretch_iterations if iterations is None else iterations)
+        for it in range(rounds):
             d = x[j] - x[i]
             length = np.sqrt(np.einsum("ij,ij->i", d, d))
             if not np.any(length > target * (1.0 + 1e-10)):
                 break
+            if x is given:
+                x = x.copy()                  # the caller's positions are not changed
             # a few rounds with a widened, releasable set; then a fixed set converges quadratically
             widen = it < 3
             sel = np.flatnonzero(active | (length > (near if widen else target)))
             unit = d[sel] / length[sel, None]
-            step, kept = self._project_step(i[sel], j[sel], unit, length[sel] - target[sel], release=widen)
+            if slide is not None:       # a spring its ends can hardly shorten by sliding is
+                ok = self._slidable(i[sel], j[sel], unit, slide)     # left to the next step
+                sel, unit = sel[ok], unit[ok]
+                if sel.size == 0:
+                    break
+            step, kept = self._project_step(i[sel], j[sel], unit, length[sel] - target[sel],
+                                            weights, release=widen)
             x += step
             active[:] = False
             active[sel[kept]] = True
         return x
 
+    def _slidable(self, i: IntArray, j: IntArray, unit: FloatArray,
+                  slide: tuple[IntArray, FloatArray]) -> npt.NDArray[np.bool_]:
+        """Springs whose weight along their direction, with their resting ends sliding, is at
+        least a fifth of the free one (a spring along both its ends' normals has none, and
+        would ask for an unbounded slide)."""
+        normal = np.zeros((self.n, 3))
+        normal[slide[0]] = slide[1]
+        w = self.inv_mass
+        ci = np.einsum("ij,ij->i", normal[i], unit)
+        cj = np.einsum("ij,ij->i", normal[j], unit)
+        eff = w[i] * (1.0 - ci * ci) + w[j] * (1.0 - cj * cj)
+        return eff >= 0.2 * (w[i] + w[j])
+
+    def _weights(self, slide: tuple[IntArray, FloatArray] | None) -> sp.spmatrix | None:
+        """The ``3N x 3N`` weights of the stretch projection when vertices slide on obstacles
+        (None: the inverse masses, a diagonal)."""
+        if slide is None:
+            return None
+        ids, nrm = slide
+        k = np.arange(3)
+        rows = np.broadcast_to((3 * ids)[:, None, None] + k[None, :, None], (ids.size, 3, 3))
+        cols = np.broadcast_to((3 * ids)[:, None, None] + k[None, None, :], (ids.size, 3, 3))
+        vals = -self.inv_mass[ids][:, None, None] * nrm[:, :, None] * nrm[:, None, :]
+        along = sp.csr_matrix((vals.reshape(-1), (rows.reshape(-1), cols.reshape(-1))),
+                              shape=(3 * self.n, 3 * self.n))
+        return (sp.diags(np.repeat(self.inv_mass, 3)) + along).tocsr()
+
     def _project_step(
-        self, i: IntArray, j: IntArray, unit: FloatArray, violation: FloatArray, *, release: bool
+        self, i: IntArray, j: IntArray, unit: FloatArray, violation: FloatArray,
+        weights: sp.spmatrix | None, *, release: bool
     ) -> tuple[FloatArray, npt.NDArray[np.bool_]]:
         """Gauss–Newton correction ``Δx`` ``(N, 3)`` for constraints ``|x_j - x_i| - target <= 0``.
 
@@ -923,8 +972,18 @@ class ClothModel:
         cols = np.concatenate([3 * i[:, None] + np.arange(3), 3 * j[:, None] + np.arange(3)], axis=1)
         vals = np.concatenate([-unit, unit], axis=1).reshape(-1)
         jac = sp.csr_matrix((vals, (rows, cols.reshape(-1))), shape=(a, 3 * self.n))
-        jw = jac.multiply(np.repeat(self.inv_mass, 3)[None, :]).tocsr()
-        full = sp.csr_matrix(jw @ jac.T)
+        if weights is None:
+            jw = jac.multiply(np.repeat(self.inv_mass, 3)[None, :]).tocsr()
+            full = sp.csr_matrix(jw @ jac.T)
+        else:
+            # sliding vertices may leave some springs (together) almost no way to shorten:
+            # a damping of the diagonal keeps those corrections the size of the violation
+            # (the outer iterations make up for the softer steps)
+            jw = sp.csr_matrix(jac @ weights)
+            full = sp.csr_matrix(jw @ jac.T)
+            diag = full.diagonal()
+            floor = 0.05 * np.maximum(diag, 1e-3 * float(diag.max()) if a else 0.0)
+            full = sp.csr_matrix(full + sp.diags(floor))
         kept = np.ones(a, dtype=bool)
         for rounds_left in range(3 if release else 0, -1, -1):
             idx = np.flatnonzero(kept)
@@ -937,11 +996,11 @@ class ClothModel:
         return -(jw.T @ lam).reshape(self.n, 3), kept
 
     def _clearance(self, ob: HeightfieldCollider, x: FloatArray) -> FloatArray:
-        """Extra height ``(N,)`` kept above a terrain at each vertex so that flat triangles
+        """Extra distance ``(N,)`` kept from a terrain at each vertex so that flat triangles
         between vertices resting on it do not cut into its bumps: twice the sag ``κ L² / 8``
         of the longest structural edge ``L`` over the sharpest downward curvature ``κ`` (in
-        any direction) of the terrain within ``L`` of the vertex (a map made once per
-        terrain)."""
+        any direction) of the terrain within ``L`` of the vertex, at most ``L / 4`` (a map
+        made once per terrain)."""
         key = id(ob)
         if key not in self._bump_maps:
             h = ob.heights
@@ -954,8 +1013,11 @@ class ClothModel:
             s = self.springs
             edge = float(s.rest[s.structural].max()) if np.any(s.structural) else 0.0
             reach = (2 * math.ceil(edge / dz) + 1, 2 * math.ceil(edge / dx) + 1)
-            self._bump_maps[key] = (ndimage.maximum_filter(bump, size=reach, mode="nearest")
-                                    * edge**2 / 4.0, dx, dz)
+            # at most a quarter edge, whatever the bump: over a cliff or a sharp ridge more
+            # would hold the cloth off the edge by more than its springs can wrap around
+            self._bump_maps[key] = (np.minimum(ndimage.maximum_filter(bump, size=reach,
+                                                                      mode="nearest")
+                                               * edge**2 / 4.0, _CLEARANCE_CAP * edge), dx, dz)
         grid, dx, dz = self._bump_maps[key]
         nz, nx = grid.shape
         i = np.clip(np.rint((x[:, 2] - ob.center[2]) / dz + (nz - 1) / 2), 0, nz - 1).astype(np.int64)
@@ -1013,9 +1075,22 @@ class ClothModel:
             x += dx * scale[:, None]
             v += dvel * scale[:, None]
 
-    def collide(self, x: FloatArray, v: FloatArray) -> None:
-        """Project vertices out of the obstacles and remove their inward velocity (in place)."""
+    def collide(self, x: FloatArray, v: FloatArray, x_prev: FloatArray | None = None
+                ) -> tuple[IntArray, FloatArray, bool]:
+        """Move vertices out of the obstacles and remove their inward velocity (in place).
+
+        Spheres and planes project exactly.  Other obstacles (terrains, solids, meshes) are
+        signed distances: a vertex that entered during the step (``x_prev`` outside) is put
+        where its straight path first came within the margin and slides on from there along
+        the surface by what is left of its motion (less Coulomb friction); any vertex still
+        too close is then pushed out along the normal at its closest point, never straight
+        up, so a vertex touching a steep side or a sharp edge moves by its depth only.
+        Returns the vertices in contact, their contact normals ``(K, 3)`` and whether any
+        of them touches a signed-distance obstacle."""
         margin = self.spec.collision_margin
+        touching = np.zeros((self.n, 3))
+        touched = np.zeros(self.n, dtype=bool)
+        sharp = False
         for ob in self.spec.obstacles:
             if isinstance(ob, SphereObstacle):
                 c = np.asarray(ob.center, dtype=np.float64)
@@ -1027,17 +1102,7 @@ class ClothModel:
                 n = rel[inside] / np.where(r[inside] > _TINY, r[inside], 1.0)[:, None]
                 n[r[inside] <= _TINY] = (0.0, 1.0, 0.0)
                 x[inside] = c + (ob.radius + margin) * n
-            elif isinstance(ob, HeightfieldCollider):
-                keep = margin + self._clearance(ob, x)                   # vertical, per vertex
-                inside = np.flatnonzero((ob.gap(x) < keep) & ~self.pinned)
-                if inside.size == 0:
-                    continue
-                up = np.zeros((inside.size, 3))
-                up[:, 1] = keep[inside]
-                on = ob.project(x[inside] - up)
-                n = ob.normal_at(on)
-                x[inside] = on + up
-            else:
+            elif isinstance(ob, PlaneObstacle):
                 nrm = unit3("plane normal", ob.normal)
                 dist = x @ nrm - ob.offset
                 inside = np.flatnonzero((dist < margin) & ~self.pinned)
@@ -1045,7 +1110,32 @@ class ClothModel:
                     continue
                 x[inside] += (margin - dist[inside])[:, None] * nrm
                 n = np.broadcast_to(nrm, (inside.size, 3))
+            else:
+                keep = margin + (self._clearance(ob, x) if isinstance(ob, HeightfieldCollider)
+                                 else np.zeros(self.n))
+                got = self._contact(ob, x, x_prev, keep)
+                if got is None:
+                    continue
+                inside, n = got
+                sharp = True
             v[inside] = _contact_velocity(v[inside], n, ob.friction)
+            touching[inside] = n
+            touched[inside] = True
+        ids = np.flatnonzero(touched)
+        return ids, touching[ids], sharp
+
+    def _contact(self, ob: DistanceObstacle, x: FloatArray, x_prev: FloatArray | None,
+                 keep: FloatArray) -> tuple[IntArray, FloatArray] | None:
+        """Contact with a signed-distance obstacle (:func:`~procc.compiler.kernels.collide.
+        surface_contact`), kept further off its convex edges by the obstacle's clearance for
+        this cloth's longest edge (a terrain has its bump map instead)."""
+        if not isinstance(ob, HeightfieldCollider):
+            d = ob.evaluate(x)[0]
+            near = np.flatnonzero(d < self.edge_length)
+            if near.size:
+                keep = keep.copy()
+                keep[near] += ob.clearance(x[near], self.edge_length)
+        return surface_contact(ob, x, x_prev, keep, ~self.pinned, self.edge_length)
 
 
 def _solve_constraints(system: sp.spmatrix, rhs: FloatArray) -> FloatArray:
@@ -1139,7 +1229,7 @@ def _validate(spec: ClothSpec) -> tuple[FloatArray, IntArray] | None:
         if isinstance(ob, SphereObstacle):
             vec3("sphere center", ob.center)
             positive("sphere radius", ob.radius)
-        elif isinstance(ob, HeightfieldCollider):
+        elif isinstance(ob, (HeightfieldCollider, SolidCollider, MeshCollider)):
             continue                      # validated when it was made
         else:
             unit3("plane normal", ob.normal)
@@ -1316,10 +1406,13 @@ class ClothRun:
         if stop < self.done:
             raise ValueError(f"the cloth is at step {self.done}; it cannot go back to {stop}")
         step = _STEPS[self.kind]
+        track = any(not isinstance(ob, (SphereObstacle, PlaneObstacle))
+                    for ob in model.spec.obstacles)
         for f in range(self.done, stop):
             for _ in range(sub):
+                before = st.x.copy() if track else None
                 self.iters[f] += step(model, st, h)
-                _post_step(model, st, h, (f + 1) * h * sub)
+                _post_step(model, st, h, (f + 1) * h * sub, before)
             self.stretch[f] = model.max_strain(st.x)
             self.done = f + 1
             if on_step is not None:
@@ -1351,8 +1444,10 @@ def blown_up_strain(spec: ClothSpec) -> float:
     return max(_BLOWN_STRAIN, 4.0 * float(spec.stretch_limit))
 
 
-def _post_step(model: ClothModel, st: _State, h: float, t: float) -> None:
-    """Stretch limiting, collisions and the divergence check after a sub-step.
+def _post_step(model: ClothModel, st: _State, h: float, t: float,
+               before: FloatArray | None = None) -> None:
+    """Stretch limiting, collisions (``before``: the positions at the start of the sub-step)
+    and the divergence check after a sub-step.
 
     Pinned vertices have zero inverse mass and are skipped by every correction, so they never
     move (exactly).
@@ -1362,7 +1457,23 @@ def _post_step(model: ClothModel, st: _State, h: float, t: float) -> None:
         st.v += (limited - st.x) / h
         st.x = limited
     model.collide_self(st.x, st.v)
-    model.collide(st.x, st.v)
+    ids, normals, sharp = model.collide(st.x, st.v, before)
+    if model.spec.stretch_limit is not None and sharp:
+        # over edges and steep sides the obstacles undid the part of the correction that moved
+        # vertices into them: limit again (a few rounds) with the vertices in contact sliding
+        # on their surfaces, then push out what is still in (planes and spheres, smooth,
+        # settle without this)
+        limited = model.limit_stretch(st.x, slide=(ids, normals), iterations=_SLIDE_ROUNDS)
+        if limited is not st.x:
+            # a spring along both its ends' normals could ask for a long slide: at most an
+            # edge a sub-step
+            move = limited - st.x
+            size = np.sqrt(np.einsum("ij,ij->i", move, move))
+            most = model.edge_length
+            move *= np.minimum(1.0, most / np.maximum(size, _TINY))[:, None]
+            st.v += move / h
+            st.x = st.x + move
+            model.collide(st.x, st.v)
     if not np.all(np.isfinite(st.x)) or model.max_strain(st.x) > 1e3:
         raise ValueError(
             f"cloth simulation diverged at t={t:.4g} s with integrator {model.spec.integrator!s}; "

@@ -1,18 +1,21 @@
 """Evaluate-stage kernel: collisions of particles with static colliders and with each other.
 
-Static colliders (planes, spheres, and :mod:`procc.compiler.kernels.heightfield` terrains) follow
-the :class:`Collider` protocol: a signed distance, a normal, a projection and an exact time of
-impact within a step.  :func:`resolve_collisions` rewinds penetrating particles to the impact,
-responds (restitution, Coulomb friction) and replays the rest of the step;
-:func:`collide_particles` exchanges impulses between touching spheres in rounds of disjoint
-pairs (:func:`matching`).
+Static colliders (planes, spheres, the placed solids of :mod:`procc.compiler.kernels.sdf` —
+boxes, cylinders, cones, tori — closed meshes on a signed-distance grid, and
+:mod:`procc.compiler.kernels.heightfield` terrains) follow the :class:`Collider` protocol: a
+signed distance, a normal, a projection and a time of impact within a step.
+:func:`resolve_collisions` rewinds penetrating particles (and, for solids and meshes, those
+whose step passes through one) to the impact, responds (restitution, Coulomb friction) and
+replays the rest of the step; :func:`collide_particles` exchanges impulses between touching
+spheres in rounds of disjoint pairs (:func:`matching`); :func:`surface_contact` keeps cloth
+vertices off a signed-distance obstacle.
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Protocol, Union
+from typing import Any, Protocol, Union
 
 import numpy as np
 import numpy.typing as npt
@@ -20,6 +23,7 @@ import numpy.typing as npt
 from procc.compiler.kernels.arrays import (BoolArray, FloatArray, IntArray, finite, nonneg,
                                            particle_state, positive, unit3, vec3)
 from procc.compiler.kernels.neighbours import neighbour_pairs
+from procc.compiler.kernels.sdf import MeshSDF, Solid, first_hit
 
 _TINY = 1e-300
 
@@ -170,7 +174,131 @@ class SphereCollider:
         return np.where(self.distance(xs) <= 0.0, 0.0, tau)
 
 
-AnyCollider = Union[PlaneCollider, SphereCollider]
+def _sdf_impact(dist: Callable[[FloatArray], FloatArray], xs: FloatArray, vs: FloatArray,
+                acc: FloatArray, rem: FloatArray, x_end: FloatArray, *, lipschitz: bool,
+                cell: float = 0.0) -> tuple[FloatArray, BoolArray]:
+    """Time of impact on a signed-distance surface: the first crossing of the ballistic
+    path ``xs + vs τ + acc τ²/2``, or of the straight segment ``xs -> x_end`` when the
+    parabola stays free (the integrator's end differs from it); 0 where ``xs`` is inside.
+    Returns the times and whether a crossing was found."""
+    rem = np.asarray(rem, dtype=np.float64)
+    tau, found = first_hit(dist, xs, vs, 0.5 * acc, rem, lipschitz=lipschitz, cell=cell)
+    miss = np.flatnonzero(~found & (rem > 0.0))
+    if miss.size:
+        b = (x_end[miss] - xs[miss]) / rem[miss][:, None]
+        t2, f2 = first_hit(dist, xs[miss], b, np.zeros_like(b), rem[miss], lipschitz=lipschitz,
+                           cell=cell)
+        tau[miss], found[miss] = t2, f2
+    return tau, found
+
+
+def _within_reach(dist: Callable[[FloatArray], FloatArray], xs: FloatArray, vs: FloatArray,
+                  acc: FloatArray, rem: FloatArray) -> BoolArray:
+    """Free points whose ballistic path over ``rem`` is long enough to reach the surface."""
+    d = dist(xs)
+    travel = np.sqrt(np.einsum("ij,ij->i", vs, vs)) * rem + \
+        0.5 * np.sqrt(np.einsum("ij,ij->i", acc, acc)) * rem * rem
+    return (d > 0.0) & (d <= travel)
+
+
+class _Swept:
+    """Solids and meshes are swept: a path that passes through a thin part within a step
+    (and ends outside) is caught too, not only one that ends inside."""
+
+    __slots__ = ()
+
+    def _shape(self) -> Solid | MeshSDF:
+        raise NotImplementedError
+
+    def __post_init__(self: Any) -> None:
+        check_response(self.restitution, self.friction)
+        nonneg("collider margin", self.margin)
+
+    def evaluate(self: Any, x: FloatArray) -> tuple[FloatArray, FloatArray]:
+        d, n = self._shape().evaluate(x)
+        return d - self.margin, n
+
+    def distance(self: Any, x: FloatArray) -> FloatArray:
+        return self._shape().evaluate(x)[0] - self.margin
+
+    def clearance(self: Any, x: FloatArray, length: float) -> FloatArray:
+        return self._shape().edge_clearance(x, length)
+
+    def normal_at(self: Any, x: FloatArray) -> FloatArray:
+        return self._shape().evaluate(x)[1]
+
+    def project(self: Any, x: FloatArray) -> FloatArray:
+        d, n = self.evaluate(x)
+        return np.where((d < 0.0)[:, None], x - d[:, None] * n, x)
+
+    def reach(self: Any, xs: FloatArray, vs: FloatArray, acc: FloatArray, rem: FloatArray
+              ) -> BoolArray:
+        return _within_reach(self.distance, xs, vs, acc, rem)
+
+    def time_of_impact(
+        self: Any, xs: FloatArray, vs: FloatArray, acc: FloatArray, rem: FloatArray,
+        x_end: FloatArray
+    ) -> FloatArray:
+        return self.sweep(xs, vs, acc, rem, x_end)[0]
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class SolidCollider(_Swept):
+    """A placed primitive (:class:`procc.compiler.kernels.sdf.Solid`: box, sphere, cylinder,
+    cone, torus) that particles stay outside of, ``margin`` off its surface.
+
+    Its distance is exact, so the time of impact is found by conservative advancement along
+    the step's ballistic path (which cannot pass the surface) and refined to ``1e-12`` of the
+    step: exact for gravity-only flight up to rounding.
+    """
+
+    solid: Solid
+    restitution: float = 1.0
+    friction: float = 0.0
+    kill: bool = False
+    margin: float = 0.0
+
+    def _shape(self) -> Solid:
+        return self.solid
+
+    def sweep(
+        self, xs: FloatArray, vs: FloatArray, acc: FloatArray, rem: FloatArray, x_end: FloatArray
+    ) -> tuple[FloatArray, BoolArray]:
+        return _sdf_impact(self.distance, xs, vs, acc, rem, x_end, lipschitz=True)
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class MeshCollider(_Swept):
+    """A closed mesh on a signed-distance grid (:class:`procc.compiler.kernels.sdf.MeshSDF`),
+    kept ``margin`` off.
+
+    Distances near the surface are exact; the time of impact samples the step's path twice
+    per grid cell travelled and refines the first crossing, so a part thinner than half a
+    cell touched by a grazing path can be missed.
+    """
+
+    sdf: MeshSDF
+    restitution: float = 1.0
+    friction: float = 0.0
+    kill: bool = False
+    margin: float = 0.0
+
+    def _shape(self) -> MeshSDF:
+        return self.sdf
+
+    @property
+    def feature(self) -> float:
+        """The smallest detail a path search looks for: half of it is its sampling step."""
+        return self.sdf.cell
+
+    def sweep(
+        self, xs: FloatArray, vs: FloatArray, acc: FloatArray, rem: FloatArray, x_end: FloatArray
+    ) -> tuple[FloatArray, BoolArray]:
+        return _sdf_impact(self.distance, xs, vs, acc, rem, x_end, lipschitz=False,
+                           cell=self.sdf.cell)
+
+
+AnyCollider = Union[PlaneCollider, SphereCollider, SolidCollider, MeshCollider]
 
 
 def _respond(v: FloatArray, n: FloatArray, restitution: float, friction: float) -> FloatArray:
@@ -207,7 +335,7 @@ def resolve_collisions(
 
     Parameters
     ----------
-    colliders : plane and sphere colliders.
+    colliders : static colliders (planes, spheres, solids, meshes, heightfields).
     x0, v0 : ``(N, 3)`` state at the start of the step.
     x1, v1 : ``(N, 3)`` state at the end of the step; modified in place.
     dt : the step.
@@ -219,7 +347,7 @@ def resolve_collisions(
     killed = np.zeros(x1.shape[0], dtype=bool)
     if not colliders or x1.shape[0] == 0:
         return killed
-    idx = _penetrating(colliders, x1)
+    idx = _penetrating(colliders, x0, v0, x1, v1, dt)
     if idx.size == 0:
         return killed
     sub = _Impacts(x0[idx], v0[idx], x1[idx], v1[idx], dt)
@@ -233,13 +361,18 @@ def resolve_collisions(
     return killed
 
 
-def _penetrating(colliders: Sequence[AnyCollider], x: FloatArray) -> IntArray:
-    """Indices of the points inside any collider (one full pass per collider)."""
-    if len(colliders) == 1:
-        return np.flatnonzero(colliders[0].distance(x) < 0.0)
-    inside = np.zeros(x.shape[0], dtype=bool)
+def _penetrating(colliders: Sequence[AnyCollider], x0: FloatArray, v0: FloatArray,
+                 x1: FloatArray, v1: FloatArray, dt: float) -> IntArray:
+    """Indices of the points that end the step inside any collider, or whose step could pass
+    through a swept one (one full pass per collider, two for a swept one)."""
+    if len(colliders) == 1 and not isinstance(colliders[0], _Swept):
+        return np.flatnonzero(colliders[0].distance(x1) < 0.0)
+    inside = np.zeros(x1.shape[0], dtype=bool)
+    rem = np.full(x1.shape[0], float(dt))
     for c in colliders:
-        inside |= c.distance(x) < 0.0
+        inside |= c.distance(x1) < 0.0
+        if isinstance(c, _Swept):
+            inside |= c.reach(x0, v0, (v1 - v0) / dt, rem)
     return np.flatnonzero(inside)
 
 
@@ -254,12 +387,27 @@ class _Impacts:
         self.dead = np.zeros(x0.shape[0], dtype=bool)
 
     def impact(self, col: AnyCollider) -> bool:
-        """Rewind the particles inside ``col`` to their impact, respond, replay the rest."""
-        sel = np.flatnonzero((col.distance(self.xe) < 0.0) & ~self.dead)
-        if sel.size == 0:
-            return False
+        """Rewind the particles inside ``col`` (or, for a swept one, whose path crosses it)
+        to their impact, respond, replay the rest."""
+        ends_in = col.distance(self.xe) < 0.0
+        if isinstance(col, _Swept):
+            maybe = ends_in | col.reach(self.xs, self.vs, self.acc, self.rem)
+            sel = np.flatnonzero(maybe & ~self.dead)
+            if sel.size == 0:
+                return False
+            tau, found = col.sweep(self.xs[sel], self.vs[sel], self.acc[sel], self.rem[sel],
+                                   self.xe[sel])
+            keep = found | ends_in[sel]
+            sel, tau = sel[keep], tau[keep]
+            if sel.size == 0:
+                return False
+        else:
+            sel = np.flatnonzero(ends_in & ~self.dead)
+            if sel.size == 0:
+                return False
+            tau = col.time_of_impact(self.xs[sel], self.vs[sel], self.acc[sel], self.rem[sel],
+                                     self.xe[sel])
         acc = self.acc[sel]
-        tau = col.time_of_impact(self.xs[sel], self.vs[sel], acc, self.rem[sel], self.xe[sel])
         xh = col.project(self.xs[sel] + self.vs[sel] * tau[:, None] + 0.5 * acc * (tau * tau)[:, None])
         vh = self.vs[sel] + acc * tau[:, None]
         if col.kill:
@@ -282,6 +430,94 @@ class _Impacts:
             return
         self.xe[sel] = col.project(self.xe[sel])
         self.ve[sel] = _respond(self.ve[sel], col.normal_at(self.xe[sel]), 0.0, col.friction)
+
+
+# ---- cloth vertices against signed-distance obstacles -----------------------------------------
+
+_CONTACT_BISECTIONS = 12   # halvings of a step's path to the first contact
+_CONTACT_SAMPLES = 16      # most samples of a step's path looking for it
+_CONTACT_PUSHES = 3        # pushes along the normal of what is still too close
+
+Probe = Callable[[FloatArray, FloatArray], tuple[FloatArray, FloatArray]]
+
+
+def _probe(ob: Any) -> Probe:
+    """``probe(points, keep) -> (distance, normal)``: a terrain's :meth:`surface_distance`
+    (which needs to know how close matters), any other obstacle's ``evaluate``."""
+    if hasattr(ob, "surface_distance"):
+        return ob.surface_distance
+
+    def probe(y: FloatArray, k: FloatArray) -> tuple[FloatArray, FloatArray]:
+        return ob.evaluate(y)
+    return probe
+
+
+def surface_contact(ob: Any, x: FloatArray, x_prev: FloatArray | None, keep: FloatArray,
+                    movable: BoolArray, length: float) -> tuple[IntArray, FloatArray] | None:
+    """Keep vertices ``x`` ``(N, 3)`` at least ``keep`` ``(N,)`` from a signed-distance
+    obstacle (a solid, a mesh or a terrain), in place; returns the vertices in contact and the
+    normals there, or None.
+
+    A vertex whose step ``x_prev -> x`` came within ``keep`` (sampled every half feature: a
+    mesh's grid cell, a terrain's cell, else ``length``, so a step through a thin part is
+    caught) is put where it first did and slides on along the surface by the rest of its
+    step; any vertex still too close is pushed out along the normal at its closest point
+    (never straight up).  ``movable`` ``(N,)`` is False for pinned vertices."""
+    probe = _probe(ob)
+    d, _ = probe(x, keep)
+    cand = np.zeros(x.shape[0], dtype=bool)
+    travel = np.zeros(x.shape[0])
+    if x_prev is not None:
+        travel = np.sqrt(np.einsum("ij,ij->i", x - x_prev, x - x_prev))
+        d0, _ = probe(x_prev, keep)
+        # those that started off the surface (by a tenth of their step: a vertex resting on
+        # it is only pushed) and came near enough to reach it
+        cand = (d0 >= keep + 0.1 * travel) & (np.minimum(d, d0) < keep + travel) & movable
+    inside = np.flatnonzero(((d < keep) & movable) | cand)
+    if inside.size == 0:
+        return None
+    xi, ki = x[inside], keep[inside]
+    came = np.flatnonzero(cand[inside])
+    if came.size:
+        assert x_prev is not None
+        a, b, kc = x_prev[inside[came]], xi[came], ki[came]
+        feature = float(getattr(ob, "feature", 0.0)) or length
+        k = int(np.clip(np.ceil(2.0 * travel[inside[came]].max() / max(feature, _TINY)), 1,
+                        _CONTACT_SAMPLES))
+        lo, hi = np.zeros(came.size), np.ones(came.size)
+        hit = np.zeros(came.size, dtype=bool)
+        for j in range(1, k + 1):                           # the first sample too close
+            t = j / k
+            low = ~hit & (probe(a + t * (b - a), kc)[0] < kc)
+            hi[low], hit[low] = t, True
+            lo[~hit] = t
+        sel = np.flatnonzero(hit)
+        a, b, kc, lo, hi = a[sel], b[sel], kc[sel], lo[sel], hi[sel]
+        for _ in range(_CONTACT_BISECTIONS):                # where the path came within keep
+            mid = 0.5 * (lo + hi)
+            free = probe(a + mid[:, None] * (b - a), kc)[0] >= kc
+            lo, hi = np.where(free, mid, lo), np.where(free, hi, mid)
+        at = a + lo[:, None] * (b - a)
+        n = probe(at, kc)[1]
+        rn = np.einsum("ij,ij->i", b - at, n)
+        xi[came[sel]] = b - np.minimum(rn, 0.0)[:, None] * n      # slide on from there
+        rows = np.ones(inside.size, dtype=bool)
+        rows[came[~hit]] = d[inside[came[~hit]]] < ki[came[~hit]]
+        inside, xi, ki = inside[rows], xi[rows], ki[rows]
+        if inside.size == 0:
+            return None
+    for _ in range(_CONTACT_PUSHES):
+        dd, n = probe(xi, ki)
+        low = dd < ki
+        if not np.any(low):
+            break
+        xi[low] += (ki[low] - dd[low])[:, None] * n[low]
+    if hasattr(ob, "gap"):                                  # a residue of bilinear cells
+        under = ob.gap(xi) < 0.0
+        if np.any(under):
+            xi[under] = ob.project(xi[under])
+    x[inside] = xi
+    return inside, probe(xi, ki)[1]
 
 
 # ---- particle-particle collisions -------------------------------------------------------------

@@ -1,11 +1,12 @@
-"""Evaluate-stage kernel for particle systems: a static heightfield (terrain) collider.
+"""Evaluate-stage kernel for particles and cloth: a static heightfield (terrain) collider.
 
 The surface is ``y = center.y + h(x, z)`` with ``h`` the bilinear interpolation of a regular grid
 of heights (row = z, column = x) spanning ``center.x ± size_x / 2`` and ``center.z ± size_z / 2``,
 continued outside that rectangle at the border height (clamped), exactly like
 :class:`procc.compiler.generators.terrain.TerrainSampler`.  Free space is above the surface.  The
 collider follows the ``Collider`` protocol of :mod:`procc.compiler.kernels.collide`, so it is
-used through :func:`procc.compiler.kernels.collide.resolve_collisions` like a plane or a sphere.
+used through :func:`procc.compiler.kernels.collide.resolve_collisions` like a plane or a sphere;
+a cloth uses its :meth:`~HeightfieldCollider.surface_distance`, which stays right beside cliffs.
 """
 
 from __future__ import annotations
@@ -18,15 +19,12 @@ import numpy.typing as npt
 
 from procc.compiler.kernels.arrays import BoolArray, FloatArray, IntArray, finite, positive, vec3
 from procc.compiler.kernels.collide import check_response
+from procc.compiler.kernels.sdf import closest_on_triangles, refine_crossing
 
 _MAX_SAMPLES_LIMIT = 65_536
 """Upper bound accepted for ``max_samples`` (memory is O(N) regardless; this bounds time)."""
 _BLOCK = 8
 """Sub-times evaluated together while searching the first sign change."""
-_REFINE_ITERS = 200
-"""Iteration budget of the bracket refinement (convergence takes ~10; bisection alone <= 60)."""
-_RTOL = 1e-12
-"""Refined brackets are at most ``_RTOL * rem`` wide."""
 
 
 class GridTerrain(Protocol):
@@ -218,6 +216,68 @@ class HeightfieldCollider:
         hgt, gx, gz = self._surface(x[:, 0], x[:, 2])
         return (x[:, 1] - hgt) / np.sqrt(1.0 + gx * gx + gz * gz)
 
+    def evaluate(self, x: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """:meth:`distance` and :meth:`normal_at` of ``(N, 3)`` points at once."""
+        hgt, gx, gz = self._surface(x[:, 0], x[:, 2])
+        inv = 1.0 / np.sqrt(1.0 + gx * gx + gz * gz)
+        return (x[:, 1] - hgt) * inv, np.stack([-gx * inv, inv, -gz * inv], axis=1)
+
+    @property
+    def feature(self) -> float:
+        """The smallest detail a path search looks for (a grid cell)."""
+        nz, nx = self.heights.shape
+        return min(self.size_x / (nx - 1), self.size_z / (nz - 1))
+
+    def surface_distance(self, x: FloatArray, keep: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """Distance ``(N,)`` from ``(N, 3)`` points to the surface and the unit normal ``(N, 3)``
+        there, good enough to tell which points are within ``keep`` ``(N,)`` of it and to push
+        them out.
+
+        It is :meth:`evaluate`'s first-order distance, except where that says ``< keep`` and
+        the vertical gap says more: on steep ground a cell's tangent plane reaches past the
+        cell (beside a cliff it would hold a point off thin air), so there the distance is to
+        the triangles of the cells around the point (each cell cut into four around its
+        centre), and the normal points from the closest of them to the point.
+        """
+        d, n = self.evaluate(x)
+        gap = self.gap(x)
+        todo = np.flatnonzero((d < keep) & (gap > keep))
+        if todo.size == 0:
+            return d, n
+        nz, nx = self.heights.shape
+        dx, dz = self.size_x / (nx - 1), self.size_z / (nz - 1)
+        k = int(min(4, np.ceil(float(keep[todo].max()) / min(dx, dz))))
+        cell = grid_cell(x[todo, 0], x[todo, 2], self.heights.shape, self.size_x, self.size_z,
+                         self.center[0], self.center[2])
+        off = np.arange(-k, k + 1)
+        di, dj = (a.reshape(-1) for a in np.meshgrid(off, off, indexing="ij"))
+        ci = np.clip(cell.i[:, None] + di[None, :], 0, nz - 2).reshape(-1)
+        cj = np.clip(cell.j[:, None] + dj[None, :], 0, nx - 2).reshape(-1)
+        x0 = self.center[0] - 0.5 * self.size_x
+        z0 = self.center[2] - 0.5 * self.size_z
+        h = self.heights + self.center[1]
+        corners = [np.stack([x0 + (cj + b) * dx, h[ci + a, cj + b], z0 + (ci + a) * dz], axis=1)
+                   for a, b in ((0, 0), (0, 1), (1, 1), (1, 0))]
+        mid = sum(corners) / 4.0
+        p = np.repeat(x[todo], di.size, axis=0)
+        best = np.full(p.shape[0], np.inf)
+        q_best = np.zeros_like(p)
+        for r in range(4):
+            q, _ = closest_on_triangles(p, corners[r], corners[(r + 1) % 4], mid)
+            d2 = np.einsum("ij,ij->i", p - q, p - q)
+            take = d2 < best
+            best, q_best = np.where(take, d2, best), np.where(take[:, None], q, q_best)
+        best = best.reshape(todo.size, -1)
+        pick = np.argmin(best, axis=1)
+        rows = np.arange(todo.size) * di.size + pick
+        q = q_best[rows]
+        off_v = x[todo] - q
+        dist = np.sqrt(best[np.arange(todo.size), pick])
+        ok = dist > 0.0
+        d[todo] = dist
+        n[todo] = np.where(ok[:, None], off_v / np.where(ok, dist, 1.0)[:, None], n[todo])
+        return d, n
+
     def normal_at(self, x: FloatArray) -> FloatArray:
         """Unit upward normal ``(-H_x, 1, -H_z) / sqrt(1 + |∇H|²)`` below ``(N, 3)`` points, ``(N, 3)``.
 
@@ -274,8 +334,9 @@ class HeightfieldCollider:
             lo2, hi2, glo2, ghi2, found2 = self._first_crossing(xs[sel], b_lin, np.zeros_like(b_lin), r[miss])
             lo[miss], hi[miss], glo[miss], ghi[miss], found[miss] = lo2, hi2, glo2, ghi2, found2
         hit = np.flatnonzero(found)
-        tau[todo[hit]] = self._refine(
-            xs[todo[hit]], b[hit], c[hit], r[hit], lo[hit], hi[hit], glo[hit], ghi[hit]
+        tau[todo[hit]] = refine_crossing(
+            self._path_gap, xs[todo[hit]], b[hit], c[hit], r[hit], lo[hit], hi[hit], glo[hit],
+            ghi[hit]
         )
         return tau
 
@@ -335,51 +396,3 @@ class HeightfieldCollider:
             lo[miss], glo[miss] = last
             active = miss
         return lo, hi, glo, ghi, found
-
-    def _refine(
-        self,
-        x0: FloatArray,
-        b: FloatArray,
-        c: FloatArray,
-        rem: FloatArray,
-        lo: FloatArray,
-        hi: FloatArray,
-        glo: FloatArray,
-        ghi: FloatArray,
-    ) -> FloatArray:
-        """Shrink brackets ``gap(lo) > 0 >= gap(hi)`` to ``_RTOL * rem`` by Illinois regula falsi.
-
-        Each trial time keeps at least half the tolerance from both ends (so a regula falsi
-        sequence converging on one end closes the bracket from the other side), and every third
-        iteration bisects when the last three did not halve the bracket, which bounds the
-        iteration count whatever the shape of the gap.  Returns ``lo`` (the last free time), ``(M,)``.
-        """
-        lo, hi = lo.copy(), hi.copy()
-        flo, fhi = glo.copy(), np.where(np.isfinite(ghi), ghi, 0.0)  # Illinois-scaled end values
-        side = np.zeros(lo.size, dtype=np.int8)  # +1: lo moved last, -1: hi moved last
-        tol = np.maximum(_RTOL * rem, 4.0 * np.finfo(np.float64).eps * np.abs(hi))
-        checkpoint = hi - lo
-        for it in range(_REFINE_ITERS):
-            act = np.flatnonzero(hi - lo > tol)
-            if act.size == 0:
-                break
-            la, ha, fl, fh = lo[act], hi[act], flo[act], fhi[act]
-            with np.errstate(divide="ignore", invalid="ignore"):
-                t = (la * fh - ha * fl) / (fh - fl)
-            t = np.where(np.isfinite(t), t, 0.5 * (la + ha))
-            if it % 3 == 2:
-                slow = (ha - la) > 0.5 * checkpoint[act]
-                t = np.where(slow, 0.5 * (la + ha), t)
-                checkpoint[act] = ha - la
-            margin = 0.5 * tol[act]
-            t = np.minimum(np.maximum(t, la + margin), ha - margin)
-            g = self._path_gap(x0[act], b[act], c[act], t)
-            free = g > 0.0
-            up, dn = act[free], act[~free]
-            lo[up], flo[up] = t[free], g[free]
-            fhi[up] = np.where(side[up] == 1, 0.5 * fhi[up], fhi[up])
-            side[up] = 1
-            hi[dn], fhi[dn] = t[~free], np.where(np.isfinite(g[~free]), g[~free], 0.0)
-            flo[dn] = np.where(side[dn] == -1, 0.5 * flo[dn], flo[dn])
-            side[dn] = -1
-        return lo

@@ -246,6 +246,31 @@ def evaluator(source: str | Program, options: Options | None = None, **kw: Any) 
     return ev
 
 
+def params(source: str | Program, options: Options | None = None, **kw: Any
+           ) -> list[dict[str, Any]]:
+    """The params of a scene's main file, as ``procc params`` lists them: one dict per
+    ``param`` (not ``let``), in source order, with ``name``, ``value`` (the ``defines``
+    override if there is one), ``range`` ([lo, hi] or None), ``step`` and ``description``
+    (or None).  Values are checked against their annotations: an unknown ``-D`` name or a
+    value outside its range or off its step grid raises ProcError."""
+    from procc.compiler.plugin import EVALUATING
+    from procc.compiler.scope import apply_overrides, param_listing
+    opts = _options(options, kw)
+    with _budget(opts.max_seconds):
+        prog = _program(source, opts)
+        ev = Evaluator(prog, opts)
+        if ev.main.errors:
+            raise ProcErrors(list(ev.main.errors))
+        token = EVALUATING.set(ev)       # a param may ask a terrain for its height
+        try:
+            with sandbox.confined(prog.sandbox_root):
+                ev.start_clock()
+                apply_overrides(ev.main, opts.defines)
+                return param_listing(ev.main)
+        finally:
+            EVALUATING.reset(token)
+
+
 def emit(scene: ir.Scene, fmt: str, *, max_seconds: float | None = None, **kw: Any) -> bytes:
     """The bytes of ``scene`` in format ``fmt`` (pov, scad, svg, stl, obj, 3mf, glb, gltf, ply);
     ``max_seconds``: the time budget."""
@@ -376,4 +401,4 @@ def _scratch_scene(scene: ir.Scene, png: str, renderer: str, st: Staging,
 
 
 __all__ = ["load", "check", "diagnose", "build", "emit", "write", "render", "Options", "ProcError",
-           "ProcErrors", "SourceSpan", "evaluator"]
+           "ProcErrors", "SourceSpan", "evaluator", "params"]

@@ -20,13 +20,14 @@ from procc.errors import (OutOfTime, ProcError, SourceSpan, claim_stop, disarm, 
                           out_of_memory, out_of_time, reset_stop, time_limit)
 from procc.limits import LIMITS
 
-COMMANDS = ("check", "dump", "stats", "eval", "watch")
+COMMANDS = ("check", "dump", "stats", "eval", "watch", "params")
 STAGES = ("tokens", "tree", "ast", "ir", "word", "segments", "state")
 
 USAGE = """procc FILE -o OUT [-o OUT ...] [options]     compile (and render) a scene
        procc check FILE [options]                   every check compile runs, all errors at once
        procc dump FILE --stage STAGE [options]      show a stage (tokens, tree, ast, ir, ...)
        procc stats FILE [--json] [options]          what the scene's generators made
+       procc params FILE [--json] [-D N=V ...]      the params: value, range, step, description
        procc eval EXPR [--seed N]                   evaluate one expression
        procc watch FILE -o OUT [options]            rebuild and re-render on every save
        procc lsp                                    the language server, over stdio
@@ -169,6 +170,8 @@ def build_parser(command: str | None) -> argparse.ArgumentParser:
         p.add_argument("--step", type=int, help="derivation step (word)")
     if command == "stats":
         p.add_argument("--json", action="store_true", help="one JSON object")
+    if command == "params":
+        p.add_argument("--json", action="store_true", help="a JSON list, one object a param")
     _scene_options(p)
     return p
 
@@ -375,6 +378,8 @@ def run(command: str | None, args: argparse.Namespace, sources: dict[str, str]) 
         return 0
     if command == "dump":
         return cmd_dump(args, opts)
+    if command == "params":
+        return cmd_params(args, opts)
     return cmd_stats(args, opts, sources)
 
 
@@ -603,6 +608,30 @@ def _short(v: Any) -> str:
     if isinstance(v, list):
         return "[" + ", ".join(_short(x) for x in v) + "]"
     return str(v)
+
+
+def cmd_params(args: argparse.Namespace, opts: Options) -> int:
+    """The params of FILE (with -D values) as an aligned table, or as JSON with --json."""
+    from procc import api
+    from procc.compiler.scope import show_value
+    rows = api.params(args.file, opts)
+    if args.json:
+        print(json.dumps(rows))
+        return 0
+    if not rows:
+        print(f"{args.file} declares no params")
+        return 0
+    table = [("name", "value", "range", "step", "description")]
+    for r in rows:
+        rng = r["range"]
+        table.append((r["name"], show_value(r["value"]),
+                      "-" if rng is None else f"{show_value(rng[0])}..{show_value(rng[1])}",
+                      "-" if r["step"] is None else show_value(r["step"]),
+                      r["description"] or "-"))
+    widths = [max(len(row[i]) for row in table) for i in range(4)]
+    for row in table:
+        print("  ".join(c.ljust(w) for c, w in zip(row, widths)) + "  " + row[4])
+    return 0
 
 
 def cmd_dump(args: argparse.Namespace, opts: Options) -> int:

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import dataclasses
 import hashlib
+import json
+import math
 import re
 from dataclasses import dataclass
 from typing import Any
@@ -12,8 +14,10 @@ import numpy as np
 
 from procc.dsl import ast
 from procc.dsl.imports import Program, module_name
-from procc.compiler.expr import Ctx, ExprCompiler, Resolver, Value, component
-from procc.errors import CheckError, EvalError, SourceSpan, did_you_mean
+from procc.compiler.expr import (CONSTANTS, Ctx, ExprCompiler, Resolver, Value, component,
+                                 describe, evaluate_const)
+from procc.errors import (CheckError, EvalError, ProcError, ProcErrors, SourceSpan,
+                          did_you_mean)
 from procc.settings import derive_rng
 
 
@@ -172,6 +176,7 @@ class ModuleScope(Resolver):
         self.imported: dict[str, tuple[str, str]] = {}
         self._values: dict[str, Value] = {}
         self._busy: set[str] = set()
+        self._bounds: dict[str, Bounds] = {}
         self.errors: list[CheckError] = []
         self.clock: dict[str, float] = {}          # frame and time (set by the evaluator)
         self._index()
@@ -315,8 +320,172 @@ class ModuleScope(Resolver):
                 v = fn(Ctx(rng=derive_rng(self.seed, "param", self.qualify(name))))
             finally:
                 self._busy.discard(name)
+        if p.range is not None or p.step is not None:
+            check_annotations(p, self.param_bounds(name), v, name in self.overrides)
         self._values[name] = v
         return v
+
+    def param_bounds(self, name: str) -> "Bounds":
+        """The range and step of param ``name``, evaluated and checked (each None if not
+        given)."""
+        if name not in self._bounds:
+            self._bounds[name] = param_bounds(self.params[name])
+        return self._bounds[name]
+
+
+# ---- param annotations: `param n = 4 in 1..8 step 1 "iterations"` -----------------------------
+
+Bounds = tuple[float | None, float | None, float | None]        # lo, hi, step
+
+
+def param_bounds(p: ast.Param) -> Bounds:
+    """A param's range and step, which are constant expressions (numbers, arithmetic, the
+    constants pi, tau, e and phi): a step must be positive, the range not empty, and a step
+    comes with a range."""
+    def const(e: ast.Expr, what: str) -> float:
+        for n in _names_in(e):
+            if n.parts[0] not in CONSTANTS:
+                raise EvalError(f"param '{p.name}': its {what} is a constant and cannot use "
+                                f"'{n.dotted}'", n.span,
+                                hint="write a number (or pi, tau, e, phi): `procc params` "
+                                     "shows the same range whatever -D says")
+        v = evaluate_const(e, Resolver())
+        if isinstance(v, (bool, np.bool_)) or not isinstance(v, (int, float, np.floating)):
+            raise EvalError(f"param '{p.name}': its {what} must be a number, got "
+                            f"{describe(v)}", e.span)
+        return float(v)
+
+    lo = hi = step = None
+    if p.range is not None:
+        lo, hi = const(p.range.lo, "range"), const(p.range.hi, "range")
+        if lo > hi:
+            raise EvalError(f"param '{p.name}': the range {show_value(lo)}..{show_value(hi)} is "
+                            f"empty (its low end is above its high end)", p.range.span,
+                            hint=f"write it low to high: in {show_value(hi)}..{show_value(lo)}")
+    if p.step is not None:
+        step = const(p.step, "step")
+        if p.range is None:
+            raise EvalError(f"param '{p.name}': a step needs a range (the values are "
+                            f"LO, LO + step, … up to HI)", p.step.span,
+                            hint=f"for example: param {p.name} = … in 0..10 step "
+                                 f"{show_value(step)}")
+        if not step > 0:
+            raise EvalError(f"param '{p.name}': the step must be positive, got "
+                            f"{show_value(step)}", p.step.span)
+    return lo, hi, step
+
+
+def _names_in(e: Any) -> list[ast.Name]:
+    out: list[ast.Name] = []
+    todo = [e]
+    while todo:
+        node = todo.pop()
+        if isinstance(node, ast.Name):
+            out.append(node)
+        elif isinstance(node, (tuple, list)):
+            todo.extend(node)
+        elif dataclasses.is_dataclass(node) and not isinstance(node, (type, SourceSpan)):
+            todo.extend(getattr(node, f.name) for f in dataclasses.fields(node))
+    return out
+
+
+def check_annotations(p: ast.Param, bounds: Bounds, v: Value, overridden: bool) -> None:
+    """``v``, the default of ``p`` or its ``-D`` value, inside the range and on the step grid
+    (every component of a vector).  A default is blamed at itself, a -D value at the
+    annotation it breaks."""
+    lo, hi, step = bounds
+    if p.range is None or lo is None or hi is None:
+        return
+    what = f"-D {p.name}={show_value(v)}" if overridden else \
+        f"param '{p.name}' is {show_value(v)}"
+    shown = f"{show_value(lo)}..{show_value(hi)}"
+    if isinstance(v, (bool, np.bool_)) or not (
+            isinstance(v, (int, float, np.floating)) or
+            (isinstance(v, np.ndarray) and v.dtype.kind in "fi" and v.size)):
+        kind = "a boolean" if isinstance(v, (bool, np.bool_)) else describe(v)
+        raise EvalError(f"{what}: a range is for numbers and vectors, and this is {kind}",
+                        p.range.span if overridden else p.value.span)
+    xs = np.asarray(v, dtype=float).ravel()
+    if not np.all((xs >= lo) & (xs <= hi)):
+        if overridden:
+            raise EvalError(f"{what} is outside the range of param '{p.name}', {shown}",
+                            p.range.span, hint=f"give a value from {show_value(lo)} to "
+                                               f"{show_value(hi)}")
+        raise EvalError(f"{what}, outside its range {shown}", p.value.span)
+    if step is None:
+        return
+    k = (xs - lo) / step
+    off = np.abs(k - np.round(k)) > 1e-9 * np.maximum(1.0, np.abs(k))
+    if np.any(off):
+        x = float(xs[np.argmax(off)])
+        below = lo + math.floor((x - lo) / step) * step
+        top = hi + 1e-9 * max(1.0, abs(hi))
+        near = [show_value(c) for c in (below, below + step) if c <= top]
+        grid = f"{shown} step {show_value(step)}"
+        msg = (f"{what} is not on the step grid of param '{p.name}' ({grid})" if overridden
+               else f"{what}, not on its step grid {grid}")
+        where = p.step.span if overridden and p.step is not None else p.value.span
+        raise EvalError(msg, where, hint=f"the nearest values are {near[0]} and {near[1]}"
+                        if len(near) == 2 else f"the nearest value is {near[0]}")
+
+
+def show_value(v: Value) -> str:
+    """A param's value as messages and `procc params` show it: 140, 0.5, [1, 0, 0], "x"."""
+    return _show(json_value(v))
+
+
+def _show(j: Any) -> str:
+    if isinstance(j, float):
+        return f"{j:.10g}"
+    if isinstance(j, list):
+        return "[" + ", ".join(_show(x) for x in j) + "]"
+    return json.dumps(j)
+
+
+def json_value(v: Value) -> Any:
+    """A param's value as JSON: whole numbers as integers, vectors as lists, strings as
+    strings, a declaration or a name as its name."""
+    if isinstance(v, (bool, np.bool_)):
+        return bool(v)
+    if isinstance(v, (int, float, np.floating, np.integer)):
+        x = float(v)
+        return int(x) if x.is_integer() and abs(x) < 2 ** 53 else x
+    if isinstance(v, np.ndarray):
+        if v.ndim == 0:
+            return json_value(v.item())
+        return [json_value(x) for x in v]
+    if isinstance(v, (list, tuple)):
+        return [json_value(x) for x in v]
+    if isinstance(v, str):
+        return v
+    if isinstance(v, DeclRef):
+        return v.qualified
+    if isinstance(v, DeclInstance):
+        return v.key()
+    return getattr(v, "name", None) or str(v)
+
+
+def param_listing(scope: "ModuleScope") -> list[dict[str, Any]]:
+    """The params of a module (not its lets), in source order, with their values (-D ones
+    included), ranges, steps and descriptions: what `procc params` prints."""
+    out = []
+    errors: list[ProcError] = []
+    for name, p in scope.params.items():
+        if not p.overridable:
+            continue
+        try:
+            value = scope.param_value(name)
+            lo, hi, step = scope.param_bounds(name)
+        except ProcError as err:          # every bad param at once, as `procc check` does
+            errors.append(err)
+            continue
+        out.append({"name": name, "value": json_value(value),
+                    "range": None if lo is None else [json_value(lo), json_value(hi)],
+                    "step": None if step is None else json_value(step),
+                    "description": p.description})
+    if errors:
+        raise ProcErrors(errors)
+    return out
 
 
 def apply_overrides(scope: ModuleScope, defines: dict[str, Value]) -> None:

@@ -256,11 +256,24 @@ class Import:
 
 
 @_node
+class ParamRange:
+    """``in LO..HI`` after a param's default; the span runs from ``in`` to the end of HI."""
+
+    lo: Expr
+    hi: Expr
+    span: SourceSpan = _NOSPAN
+
+
+@_node
 class Param:
     name: str
     value: Expr
     overridable: bool            # param (True) or let (False)
     span: SourceSpan = _NOSPAN
+    # a param's annotations (docs/language.md, "Params"): `in LO..HI`, `step S`, "description"
+    range: ParamRange | None = None
+    step: Expr | None = None
+    description: str | None = None
 
 
 @_node

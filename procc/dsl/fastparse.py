@@ -263,7 +263,9 @@ class _Reader:
             name = self.word()[1]
             self.expect("=")
             value = self.expr()
-            return ast.Param(name, value, w == "param", self.span(a, self.i - 1))
+            if w == "let":
+                return ast.Param(name, value, False, self.span(a, self.i - 1))
+            return self.param_annotations(a, name, value)
         if w == "repeat":
             a = self.i
             self.i += 1
@@ -282,6 +284,29 @@ class _Reader:
         if w == "import":
             return self.import_stmt()
         raise Fallback
+
+    def param_annotations(self, a: int, name: str, value: Any) -> ast.Param:
+        """A param's ``in LO..HI``, ``step S`` and ``"description"``, each optional, in this
+        order, after its default (the param starts at token ``a``)."""
+        toks = self.toks
+        rng = step = doc = None
+        t = toks[self.i]
+        if t[0] == "w" and t[1] == "in":
+            r = self.i
+            self.i += 1
+            lo = self.expr()
+            self.expect("..")
+            hi = self.expr()
+            rng = ast.ParamRange(lo, hi, self.span(r, self.i - 1))
+            t = toks[self.i]
+        if t[0] == "w" and t[1] == "step":
+            self.i += 1
+            step = self.expr()
+            t = toks[self.i]
+        if t[0] == "s":
+            self.i += 1
+            doc = unescape(t[1])
+        return ast.Param(name, value, True, self.span(a, self.i - 1), rng, step, doc)
 
     def import_stmt(self) -> ast.Import:
         a = self.i

@@ -823,6 +823,34 @@ def _string_problem(text: str, path: str, pos: int) -> ProcSyntaxError | None:
     return None
 
 
+_PARAM_HEAD = re.compile(r"[ \t]*(param|let)[ \t]+[A-Za-z_][A-Za-z0-9_]*[ \t]*=")
+_ANNOTATION_ORDER = ("a param takes at most one of each annotation, in this order: "
+                     "in LO..HI, step S, \"description\"")
+
+
+def _annotation_problem(err: UnexpectedInput, text: str, path: str) -> ProcSyntaxError | None:
+    """`in`, `step` or a string where a param's (or a let's) value has ended: annotations
+    out of order or twice, or on a let."""
+    tok = getattr(err, "token", None)
+    if tok is None or tok.type == "$END" or tok.start_pos is None:
+        return None
+    string = _STRING.match(text, tok.start_pos)
+    word = string.group(0) if string else _token_text(err)
+    if word not in ("in", "step") and string is None:
+        return None
+    head = _PARAM_HEAD.match(text, text.rfind("\n", 0, tok.start_pos) + 1)
+    if head is None or head.end() > tok.start_pos or _open_brackets(text, tok.start_pos):
+        return None
+    line, col = _line_col(text, tok.start_pos)
+    span = SourceSpan.point(path, line, col, len(word))
+    if head.group(1) == "let":
+        return ProcSyntaxError(f"a let takes no range, step or description (found "
+                               f"{_shorten(word)})", span,
+                               hint="annotations are for params, which -D can change: write "
+                                    "'param' instead of 'let'")
+    return ProcSyntaxError(f"{_ANNOTATION_ORDER} (found {_shorten(word)})", span)
+
+
 def translate_error(err: UnexpectedInput, text: str, path: str) -> ProcSyntaxError:
     """Turn a lark error into a located ProcSyntaxError with a named message where one matches."""
     line = getattr(err, "line", 1) or 1
@@ -842,7 +870,8 @@ def translate_error(err: UnexpectedInput, text: str, path: str) -> ProcSyntaxErr
     if tok is not None and tok.type != "$END" and text.startswith("/*", start):
         line, col = _line_col(text, start)
         return ProcSyntaxError(_LABEL_COMMENT, SourceSpan.point(path, line, col, 2))
-    for named in (_production_problem, _bracket_problem, _statement_inside_block):
+    for named in (_production_problem, _bracket_problem, _statement_inside_block,
+                  _annotation_problem):
         bad = named(err, text, path)
         if bad is not None:
             return bad

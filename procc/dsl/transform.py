@@ -47,7 +47,22 @@ class _ToAst(Transformer):  # type: ignore[type-arg]
 
     @v_args(meta=True)
     def param_stmt(self, meta: Any, ch: list[Any]) -> ast.Param:
-        return ast.Param(str(ch[0]), ch[1], True, self.span(meta))
+        rng = step = doc = None
+        for c in ch[2:]:
+            if isinstance(c, ast.ParamRange):
+                rng = c
+            elif isinstance(c, Token):
+                doc = _unescape(str(c))
+            else:
+                step = c[1]
+        return ast.Param(str(ch[0]), ch[1], True, self.span(meta), rng, step, doc)
+
+    @v_args(meta=True)
+    def param_range(self, meta: Any, ch: list[Any]) -> ast.ParamRange:
+        return ast.ParamRange(ch[0], ch[1], self.span(meta))
+
+    def param_step(self, ch: list[Any]) -> tuple[str, Any]:
+        return ("step", ch[0])
 
     @v_args(meta=True)
     def let_stmt(self, meta: Any, ch: list[Any]) -> ast.Param:

@@ -20,7 +20,7 @@ from procc.errors import (OutOfTime, ProcError, SourceSpan, claim_stop, disarm, 
                           out_of_memory, out_of_time, reset_stop, time_limit)
 from procc.limits import LIMITS
 
-COMMANDS = ("check", "dump", "stats", "eval", "watch", "params")
+COMMANDS = ("check", "dump", "stats", "eval", "watch", "params", "serve")
 STAGES = ("tokens", "tree", "ast", "ir", "word", "segments", "state")
 
 USAGE = """procc FILE -o OUT [-o OUT ...] [options]     compile (and render) a scene
@@ -30,6 +30,7 @@ USAGE = """procc FILE -o OUT [-o OUT ...] [options]     compile (and render) a s
        procc params FILE [--json] [-D N=V ...]      the params: value, range, step, description
        procc eval EXPR [--seed N]                   evaluate one expression
        procc watch FILE -o OUT [options]            rebuild and re-render on every save
+       procc serve FILE [--port N] [options]        a live preview page on 127.0.0.1
        procc lsp                                    the language server, over stdio
        procc --version"""
 
@@ -156,6 +157,13 @@ def build_parser(command: str | None) -> argparse.ArgumentParser:
         p.prog, p.usage = "procc watch", None
         from procc.watch import add_arguments
         add_arguments(p)
+        return p
+    if command == "serve":              # as watch, with outputs optional (the page has its own)
+        p = build_parser(None)
+        p.prog, p.usage = "procc serve", None
+        p._option_string_actions["-o"].required = False
+        from procc.serve import add_arguments as serve_arguments
+        serve_arguments(p)
         return p
     p = argparse.ArgumentParser(prog=f"procc {command}")
     if command == "eval":
@@ -293,7 +301,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     progress.set_enabled(False if args.quiet else None)
     sources: dict[str, str] = {}
     budget = getattr(args, "max_seconds", None)
-    if command == "watch":
+    if command in ("watch", "serve"):
         budget = None                   # watch keeps the budget per rebuild, not for itself
     elif budget is None and getattr(args, "sandbox", False):
         budget = sandbox.DEFAULT_SECONDS          # untrusted input: the time limit is on
@@ -364,6 +372,9 @@ def run(command: str | None, args: argparse.Namespace, sources: dict[str, str]) 
     if command == "watch":
         from procc.watch import watch_args
         return watch_args(args, opts)
+    if command == "serve":
+        from procc.serve import serve_args
+        return serve_args(args, opts)
     if command is None:
         return cmd_compile(args, opts, sources)
     if command == "check":

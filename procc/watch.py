@@ -23,6 +23,11 @@ sends to the main thread, where it raises :class:`Superseded`, a ``KeyboardInter
 Ctrl-C is, so every clean-up Ctrl-C runs runs too; outside the main thread nothing is stopped
 half-way and the next build waits for the outputs.
 
+A caller that shows the builds elsewhere (``procc serve``, procc/serve.py) passes
+:class:`Hooks`: it is told of each build, error and output, may set the options of the next
+build and ask for one, and may do more work on each scene after its outputs (stopped by a
+newer change as the outputs are).
+
 Ctrl-C (SIGINT) or SIGTERM stops the watcher cleanly: the work under way is stopped the same
 way, no partial file is left, and :func:`watch` returns 0.
 
@@ -66,6 +71,41 @@ DEBOUNCE_MS = 1600          # watchfiles: the longest a burst of changes is gath
 STEP_MS = 40                # watchfiles: a burst ends after this long without a change
 RUST_TIMEOUT_MS = 250       # watchfiles: how often a watching thread looks up from waiting
 CANCEL_SIGNAL = getattr(signal, "SIGUSR1", None)
+REBUILD = "<rebuild>"       # the change that Hooks.started's rebuild() queues (not a file)
+
+
+class Hooks:
+    """What a watch tells and asks besides its messages and outputs (``procc serve`` shows
+    its builds on a page).  Every method is called in the thread that runs :func:`watch`,
+    except ``rebuild`` (given to :meth:`started`), which any thread may call; the defaults do
+    nothing."""
+
+    outputs: tuple[str, ...] = ()
+    """The caller's own outputs: written with the others, not named in the messages."""
+
+    def started(self, rebuild: Callable[[], None]) -> None:
+        """The watching starts.  ``rebuild()`` asks for a build as a change of a file does
+        (the preview or outputs under way are stopped)."""
+
+    def options(self, options: Options) -> Options:
+        """The Options of the next build, from those of the last (e.g. another frame)."""
+        return options
+
+    def building(self) -> None:
+        """A build starts."""
+
+    def problem(self, text: str, error: bool) -> None:
+        """An error (the build made nothing) or a warning, as the watch prints it."""
+
+    def built(self, scene: Any) -> None:
+        """The build made ``scene`` (its warnings were told); its outputs come next."""
+
+    def wrote(self, outputs: list[str], preview: bool) -> None:
+        """The preview stills, or all the outputs, are written (installed)."""
+
+    def finish(self, scene: Any) -> None:
+        """After the outputs: more work on ``scene``.  A newer change stops it (by raising
+        :class:`Superseded` in it, in the main thread); it should tell its own ProcErrors."""
 
 
 class Superseded(KeyboardInterrupt):
@@ -78,7 +118,8 @@ def watch(path: str, outputs: list[str], options: Options | None = None, *,
           renderer: str = "povray", scad_mode: str = "auto", preview: bool = True,
           once_after: int | None = None, quiet: bool = False, werror: bool = False,
           debug: bool = False, reuse_builds: bool | None = None,
-          stop: threading.Event | None = None, stream: TextIO | None = None) -> int:
+          stop: threading.Event | None = None, stream: TextIO | None = None,
+          hooks: Hooks | None = None) -> int:
     """Watch ``path`` and its files and write ``outputs`` again whenever one changes (see the
     module's text).  Returns 0 when stopped by Ctrl-C, SIGTERM or ``stop``.
 
@@ -91,14 +132,14 @@ def watch(path: str, outputs: list[str], options: Options | None = None, *,
     internal error's traceback.  ``reuse_builds``: keep the builds of unchanged declarations
     from one rebuild to the next (default: when the evaluator's cache checks content).
     ``stop``: an event that ends the watching when set (from another thread).  ``stream``:
-    where messages go (default ``sys.stderr``).
+    where messages go (default ``sys.stderr``).  ``hooks``: see :class:`Hooks`.
 
     Raises ProcError before watching when an output cannot be written by a watch (a frame
     pattern or a video, an unknown format) or the scene file does not exist."""
     w = _Watcher(path, list(outputs), options or Options(), renderer=renderer,
                  scad_mode=scad_mode, preview=preview, once_after=once_after, quiet=quiet,
                  werror=werror, debug=debug, reuse_builds=reuse_builds, stop=stop,
-                 stream=stream)
+                 stream=stream, hooks=hooks)
     return w.run()
 
 
@@ -210,9 +251,12 @@ class _Watcher:
     def __init__(self, path: str, outputs: list[str], options: Options, *, renderer: str,
                  scad_mode: str, preview: bool, once_after: int | None, quiet: bool,
                  werror: bool, debug: bool, reuse_builds: bool | None,
-                 stop: threading.Event | None, stream: TextIO | None) -> None:
+                 stop: threading.Event | None, stream: TextIO | None,
+                 hooks: Hooks | None = None) -> None:
         self.path = path
-        self.outputs = outputs
+        self.hooks = hooks or Hooks()
+        self.named = list(outputs)                 # the outputs the messages name
+        self.outputs = [*outputs, *self.hooks.outputs]
         self.session: dict[Any, Any] = {}
         self.options = dataclasses.replace(sandbox.effective(options), session=self.session)
         self.renderer = renderer
@@ -254,7 +298,11 @@ class _Watcher:
         if prog is not None:        # the texts this build read, not what is on disk by now
             texts.update({p: t for p, t in prog.sources.items()
                           if p in texts or sandbox.may_show(p, boxed, self.root)})
-        self._print(format_error(err, texts))
+        self._problem(format_error(err, texts), getattr(err, "kind", "error") != "warning")
+
+    def _problem(self, text: str, error: bool) -> None:
+        self._print(text)
+        self.hooks.problem(text, error)
 
     # -- the loop --
     def run(self) -> int:
@@ -269,6 +317,7 @@ class _Watcher:
         main = self.watched.main
         self.signatures = {main: _signature(main)}
         self._follow({os.path.dirname(main)})      # a change during the first build is seen
+        self.hooks.started(lambda: self._changed({REBUILD}))
         with self._signals():
             try:
                 return self._loop()
@@ -321,6 +370,8 @@ class _Watcher:
                 if self.preview and pngs:
                     self._write_preview(scene, pngs, t0)
                 self._write_outputs(scene, t0)
+                with self._stoppable():
+                    self.hooks.finish(scene)
                 return True
         except Superseded:
             self.cleaning = False
@@ -336,8 +387,9 @@ class _Watcher:
         except Exception as err:        # a bug in procc: said so, and the watching goes on
             if self.debug:
                 traceback.print_exc(file=self.stream or sys.stderr)
-            self._print(f"procc: internal error: {type(err).__name__}: {err}\n"
-                        f"  this is a bug in procc; run again with --debug for the traceback")
+            self._problem(f"procc: internal error: {type(err).__name__}: {err}\n"
+                          f"  this is a bug in procc; run again with --debug for the "
+                          f"traceback", True)
         finally:
             self.cancellable = False
         return False
@@ -345,6 +397,8 @@ class _Watcher:
     # -- building --
     def _build(self, changed: set[str]) -> Any:
         """The scene, or None after printing why there is none."""
+        self.options = self.hooks.options(self.options)
+        self.hooks.building()
         if not self.reuse or changed & self.watched.reads:
             self.session.clear()
         else:                   # only declarations' builds outlive a build (no simulations)
@@ -375,6 +429,7 @@ class _Watcher:
                        prog)
             self.broken = True
             return None
+        self.hooks.built(scene)
         return scene
 
     def _track(self, prog: Program | None, reads: set[str]) -> None:
@@ -510,13 +565,12 @@ class _Watcher:
 
     # -- writing --
     def _check_outputs(self) -> None:
-        for out in self.outputs:
-            if animation.is_pattern(out) or animation.is_video(out):
-                raise ProcError(f"procc watch writes stills and files, not {out!r}",
-                                hint="watch one frame of an animation with --frame K")
-            if formats.extension(out) not in formats.FORMATS:
-                raise ProcError(f"cannot tell the output format of {out!r}",
-                                hint=f"use one of: {formats.listing(', ')}")
+        check_outputs(self.outputs)
+
+    def _names(self, paths: list[str]) -> str:
+        """``a.png, b.pov `` (the named ones of ``paths``), or ``the still ``."""
+        named = [p for p in paths if p in self.named]
+        return f"{', '.join(named)} " if named else "the still "
 
     def _full_size(self, scene: Any) -> tuple[int, int]:
         return tuple(self.options.size or scene.size)   # type: ignore[return-value]
@@ -535,7 +589,8 @@ class _Watcher:
             for other in pngs[1:]:
                 shutil.copyfile(first, st.path(other))
             self._commit(st)
-        self._say(f"preview {', '.join(pngs)} in {time.monotonic() - t0:.1f} s")
+        self._say(f"preview {self._names(pngs)}in {time.monotonic() - t0:.1f} s")
+        self.hooks.wrote(pngs, True)
 
     def _write_outputs(self, scene: Any, t0: float) -> None:
         """Every output, all or nothing, as ``procc FILE -o OUT`` writes them: the files
@@ -554,7 +609,20 @@ class _Watcher:
                 else:
                     api.write(scene, out, scad_mode=self.scad_mode, staging=st)
             self._commit(st)
-        self._say(f"wrote {', '.join(self.outputs)} in {time.monotonic() - t0:.1f} s")
+        self._say(f"wrote {self._names(self.outputs)}in {time.monotonic() - t0:.1f} s")
+        self.hooks.wrote(list(self.outputs), False)
+
+
+def check_outputs(outputs: list[str], command: str = "procc watch") -> None:
+    """Raise ProcError unless a watch can write every one of ``outputs`` (stills and files,
+    not frame patterns or videos, in a known format)."""
+    for out in outputs:
+        if animation.is_pattern(out) or animation.is_video(out):
+            raise ProcError(f"{command} writes stills and files, not {out!r}",
+                            hint="watch one frame of an animation with --frame K")
+        if formats.extension(out) not in formats.FORMATS:
+            raise ProcError(f"cannot tell the output format of {out!r}",
+                            hint=f"use one of: {formats.listing(', ')}")
 
 
 def preview_size(full: tuple[int, int]) -> tuple[int, int] | None:

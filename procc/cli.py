@@ -107,6 +107,9 @@ def _scene_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--sandbox", action="store_true",
                    help="for untrusted scenes: files confined to the scene's folder and the "
                         "stdlib, no excerpts of other files, limits on")
+    p.add_argument("--allow-pov-io", action="store_true",
+                   help="let raw POV-Ray SDL (render pov) use #fopen/#read/#write and #include "
+                        "any file (refused with --sandbox)")
     anim = p.add_argument_group("animation", "a scene with `frames N` in its scene block is an "
                                              "animation; these choose its frames")
     anim.add_argument("--frame", type=_frame_number, metavar="K",
@@ -237,7 +240,8 @@ def options_from(args: argparse.Namespace, sources: dict[str, str] | None = None
     opts = Options(seed=args.seed, defines=_parse_defines(args.defines, sources),
                    search=args.search, size=_size(getattr(args, "size", None), limits["max_image"]),
                    quality=quality, progress=not args.quiet, max_seconds=args.max_seconds,
-                   sandbox=args.sandbox, frame=args.frame or 0, frames=count, fps=args.fps,
+                   sandbox=args.sandbox, allow_pov_io=getattr(args, "allow_pov_io", False),
+                   frame=args.frame or 0, frames=count, fps=args.fps,
                    **limits)
     return sandbox.effective(opts)
 
@@ -449,7 +453,8 @@ def _write_outputs(args: argparse.Namespace, scene: Any, paths: dict[str, str],
     targets = still_order(list(paths.values()))
     povs = [t for t in targets if t.lower().endswith(".pov")]
     farm = getattr(args, "tiles", None) is not None or getattr(args, "scheduler", None)
-    with files.Staging() as st:
+    from procc.errors import collect_warnings
+    with files.Staging() as st, collect_warnings() as found:
         for out in targets:
             if out.lower().endswith(".png") and farm and args.renderer == "povray":
                 _render_on_cluster(args, scene, opts, st.path(out))
@@ -461,6 +466,13 @@ def _write_outputs(args: argparse.Namespace, scene: Any, paths: dict[str, str],
             else:
                 with progress.stage(f"write {out}"):
                     api.write(scene, out, scad_mode=args.scad_mode, staging=st)
+        # what a backend leaves out (raw POV-Ray SDL in an .scad or .stl), before anything is
+        # installed: -Werror writes nothing
+        for w in found:
+            print(format_error(w, _sources_of(w, args)), file=sys.stderr)
+        if found and args.werror:
+            raise ProcError(f"{len(found)} warning{'s' if len(found) > 1 else ''} treated as "
+                            "errors (-Werror)")
         disarm_deadline()
         st.commit()
 

@@ -38,6 +38,9 @@ class Options:
     max_memory: int = LIMIT["memory"]              # MiB
     max_seconds: float | None = None               # wall-clock budget of a run (None: none)
     sandbox: bool = False                          # untrusted input: files confined, see docs
+    # raw POV-Ray SDL (`render pov`) may use file I/O (#fopen, #read, #write) and #include any
+    # file (--allow-pov-io); refused together with sandbox
+    allow_pov_io: bool = False
     size: tuple[int, int] | None = None
     quality: int | None = None
     progress: bool = False

@@ -398,4 +398,6 @@ def export_mesh(scene: ir.Scene, fmt: str, *, segments: int = 48) -> bytes:
     writer = _WRITERS.get(fmt.lower().lstrip("."))
     if writer is None:
         raise BackendError(f"unknown mesh format '{fmt}' (expected one of {', '.join(FORMATS)})")
+    from procc.backends.pov import warn_pov_only
+    warn_pov_only(scene, fmt.lower().lstrip(".").upper())
     return writer(_geometry(scene, segments), scene.source)

@@ -194,6 +194,7 @@ class _Ctx:
     inline: dict[str, _Body] = field(default_factory=dict)   # single-use, written in place
     tubes: bool = False          # write cone batches as mesh2 tubes (a much-instanced declaration)
     owners: list[str] = field(default_factory=list)
+    raw: dict[str, str] = field(default_factory=dict)        # a material's `render pov` text
 
 
 def _texture(ctx: _Ctx, name: str) -> str:
@@ -206,7 +207,19 @@ def _material_mods(ctx: _Ctx, name: str) -> str:
     mods = f"texture {{ {_texture(ctx, name)} }}"
     if name in ctx.interiors:
         mods += f" interior {{ {ctx.interiors[name]} }}"
-    return mods
+    return mods + _raw(ctx, name)
+
+
+def _raw(ctx: _Ctx, name: str | None) -> str:
+    """A material's raw SDL (``render pov``, checked and without comments: compiler/povraw.py),
+    written after its texture and interior."""
+    text = ctx.raw.get(name) if name else None
+    return f" {text}" if text else ""
+
+
+def _group_mods(ctx: _Ctx, name: str | None) -> str | None:
+    """The modifiers of one material group of a batch: its texture and raw SDL."""
+    return f"texture {{ {_texture(ctx, name)} }}{_raw(ctx, name)}" if name else None
 
 
 def _obj(keyword: str, inner: str, mods: str) -> str:
@@ -227,11 +240,12 @@ def _collect(parts: list[tuple[str, int]], textured: bool) -> _Body | None:
     return _Body("object" if total == 1 else "union", "\n".join(t for t, _ in parts), textured)
 
 
-def _group_part(text: str, count: int, texture: str | None) -> tuple[str, int]:
-    """Wrap one material group of a batch with its texture (as one primitive when textured)."""
-    if texture is None or count == 0:
+def _group_part(text: str, count: int, mods: str | None) -> tuple[str, int]:
+    """Wrap one material group of a batch with its modifiers (``_group_mods``: texture and raw
+    SDL), as one primitive when textured."""
+    if mods is None or count == 0:
         return text, count
-    return _obj("object" if count == 1 else "union", text, f"texture {{ {texture} }}"), 1
+    return _obj("object" if count == 1 else "union", text, mods), 1
 
 
 # ---------------------------------------------------------------------------------------------
@@ -359,7 +373,8 @@ def emit_sphere_batch(s: ir.SphereBatch, ctx: _Ctx, material: str | None) -> _Bo
         rows = np.concatenate([c[sel], r[sel, None]], axis=1)
         tex = _texture(ctx, name) if name else None
         if cols is None:
-            parts.append(_group_part(_fill("sphere{<#,#,#>,#}", rows), len(rows), tex))
+            parts.append(_group_part(_fill("sphere{<#,#,#>,#}", rows), len(rows),
+                                     _group_mods(ctx, name)))
             continue
         eff = tex or (_texture(ctx, material) if material else ctx.default)
         template = f"sphere{{<#,#,#>,# texture{{{eff} pigment{{rgb <#,#,#>}}}}}}"
@@ -405,7 +420,7 @@ def emit_cone_batch(s: ir.ConeBatch, ctx: _Ctx, material: str | None) -> _Body |
             body = emit_mesh(mesh, ctx, name) if mesh is not None else None
             if body is not None:
                 parts.append(_group_part(_obj("mesh2", body.inner, ""), 1,
-                                         _texture(ctx, name) if name else None))
+                                         _group_mods(ctx, name)))
             continue
         text, count = _cone_rows(starts[sel], ends[sel], r_start[sel], r_end[sel], plan.tol)
         if np.any(jsel):
@@ -413,7 +428,7 @@ def emit_cone_batch(s: ir.ConeBatch, ctx: _Ctx, material: str | None) -> _Body |
                 [joint_at[jsel], joint_r[jsel, None]], axis=1))
             text = f"{text}\n{spheres}" if count else spheres
             count += int(np.count_nonzero(jsel))
-        parts.append(_group_part(text, count, _texture(ctx, name) if name else None))
+        parts.append(_group_part(text, count, _group_mods(ctx, name)))
     return _collect(parts, all(s.materials[k] for k in np.unique(mi)))
 
 
@@ -859,14 +874,66 @@ def _sky(colors: tuple[tuple[float, float, float], ...]) -> str:
                   + "\n    ".join(entries) + "\n  }\n  scale 2 translate -y\n} }")
 
 
-def _material(m: ir.Material, tname: str, iname: str | None) -> str:
-    if m.image is not None:
-        ext = m.image.rsplit(".", 1)[-1].lower() if "." in m.image else "png"
-        kind = _IMAGE_TYPES.get(ext, "png")
-        scale = f" scale {num(m.image_scale)}" if m.image_scale != 1.0 else ""
-        pigment = f"pigment {{ image_map {{ {kind} {_string(m.image)} interpolate 2 }}{scale} }}"
-    else:
-        pigment = f"pigment {{ rgbft {vec((*m.color, m.filter, m.transmit))} }}"
+# The image's own mapping (ir.Material.image_axis): POV-Ray maps the unit square of the xy
+# plane along z; these turn that square onto the plane across the axis.
+_AXIS_TURN = {"z": "", "y": "rotate x*90", "x": "rotate y*-90"}
+
+
+def image_size(data: bytes | None) -> tuple[int, int] | None:
+    """Width and height of an image file's contents (PNG read from its header, other formats
+    through Pillow); None when unknown."""
+    if data is None:
+        return None
+    if data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) >= 24:
+        w, h = struct.unpack(">II", data[16:24])
+        return int(w), int(h)
+    try:
+        import io
+        from PIL import Image
+        with Image.open(io.BytesIO(data)) as im:
+            return int(im.size[0]), int(im.size[1])
+    except Exception:                   # noqa: BLE001 - any unreadable image: size unknown
+        return None
+
+
+def _image_pigment(m: ir.Material, size: tuple[int, int] | None) -> str:
+    """``pigment { image_map { … } <mapping> }``.  ``mirror`` flips every other copy (POV-Ray's
+    repeat warps) and moves the lookups half a pixel in from the image's edges: POV-Ray's
+    bilinear interpolation wraps around there, which would draw the opposite edge's pixels as a
+    seam where two flipped copies meet."""
+    assert m.image is not None
+    ext = m.image.rsplit(".", 1)[-1].lower() if "." in m.image else "png"
+    kind = _IMAGE_TYPES.get(ext, "png")
+    once = " once" if m.image_repeat == "once" else ""
+    mods = []
+    if m.image_repeat == "mirror":
+        if size is not None and min(size) > 1:
+            w, h = size
+            mods.append(f"translate <{num(-0.5 / w)},{num(-0.5 / h)},0> "
+                        f"scale <{num(w / (w - 1))},{num(h / (h - 1))},1>")
+        mods.append("warp { repeat x flip x } warp { repeat y flip y }")
+    if isinstance(m.image_scale, tuple):
+        mods.append(f"scale <{num(m.image_scale[0])},{num(m.image_scale[1])},1>")
+    elif m.image_scale != 1.0:
+        mods.append(f"scale {num(m.image_scale)}")
+    if m.image_rotate:
+        mods.append(f"rotate z*{num(m.image_rotate)}")
+    if any(m.image_translate):
+        mods.append(f"translate <{num(m.image_translate[0])},{num(m.image_translate[1])},0>")
+    if _AXIS_TURN.get(m.image_axis) is None:
+        raise ValueError(f"unknown image axis {m.image_axis!r}")
+    if _AXIS_TURN[m.image_axis]:
+        mods.append(_AXIS_TURN[m.image_axis])
+    tail = "".join(" " + x for x in mods)
+    return f"pigment {{ image_map {{ {kind} {_string(m.image)}{once} interpolate 2 }}{tail} }}"
+
+
+def _material(m: ir.Material, tname: str, iname: str | None,
+              size: tuple[int, int] | None = None) -> str:
+    colour = f"pigment {{ rgbft {vec((*m.color, m.filter, m.transmit))} }}"
+    if m.image_repeat not in ("tiled", "once", "mirror"):
+        raise ValueError(f"unknown image repeat {m.image_repeat!r}")
+    pigment = _image_pigment(m, size) if m.image is not None else colour
     back = m.diffuse * m.translucency
     diffuse = num(m.diffuse - back) + (f", {num(back)}" if m.translucency > 0 else "")
     finish = [f"ambient {num(m.ambient)}", f"diffuse {diffuse}", f"specular {num(m.specular)}"]
@@ -879,10 +946,15 @@ def _material(m: ir.Material, tname: str, iname: str | None) -> str:
         metal = f" metallic {num(m.metallic)}" if m.metallic > 0 else ""
         finish.append(f"reflection {{ {num(m.reflection)}{metal} }}")
     finish.append(f"emission {num(m.emission)}")
-    parts = [pigment, "finish { " + " ".join(finish) + " }"]
+    rest = ["finish { " + " ".join(finish) + " }"]
     if m.normal_bumps > 0:
-        parts.append(f"normal {{ bumps {num(m.normal_bumps)} scale {num(m.normal_scale)} }}")
-    out = f"#declare {tname} = texture {{\n  " + "\n  ".join(parts) + "\n}"
+        rest.append(f"normal {{ bumps {num(m.normal_bumps)} scale {num(m.normal_scale)} }}")
+    out = f"#declare {tname} = texture {{\n  " + "\n  ".join([pigment, *rest]) + "\n}"
+    if m.image is not None and m.image_repeat == "once":
+        # one copy of the image over the material's colour: outside its square the image_map
+        # is clear, and the layer below shows
+        out = (f"#declare {tname} = texture {{\n  " + "\n  ".join([colour, *rest]) + "\n}\n"
+               "texture {\n  " + "\n  ".join([pigment, *rest]) + "\n}")
     if iname is not None:
         out += f"\n#declare {iname} = interior {{ ior {num(m.ior)} }}"
     return out
@@ -892,9 +964,10 @@ def _materials(scene: ir.Scene, ctx: _Ctx) -> list[str]:
     out = [f"#declare {ctx.default} = texture {{ pigment {{ rgb <0.8,0.8,0.8> }} "
            "finish { ambient 0 diffuse 0.7 } }"]
     for name, m in scene.materials.items():
+        size = image_size(scene.assets.get(m.image)) if m.image_repeat == "mirror" else None
         out.append(_guard(f"material '{name}'", m.origin,
-                          lambda m=m, name=name: _material(m, ctx.textures[name],
-                                                           ctx.interiors.get(name))))
+                          lambda m=m, name=name, size=size: _material(
+                              m, ctx.textures[name], ctx.interiors.get(name), size)))
     return out
 
 
@@ -973,7 +1046,8 @@ def _context(scene: ir.Scene) -> _Ctx:
     with_ior = [n for n, m in scene.materials.items() if m.ior != 1.0]
     interiors = unique_idents(with_ior, "I_", taken)
     decls = unique_idents(list(scene.declarations), "D_", taken)
-    return _Ctx(textures, interiors, decls, ident(_DEFAULT, "T_"))
+    raw = {n: " ".join(m.pov) for n, m in scene.materials.items() if m.pov}
+    return _Ctx(textures, interiors, decls, ident(_DEFAULT, "T_"), raw=raw)
 
 
 def _ground(scene: ir.Scene, ctx: _Ctx) -> str:
@@ -981,6 +1055,30 @@ def _ground(scene: ir.Scene, ctx: _Ctx) -> str:
         return ""
     ground = scene.ground
     return _guard("the ground", None, lambda: f"plane {{ y, 0 {_material_mods(ctx, ground)} }}")
+
+
+def _raw_scene(scene: ir.Scene) -> list[str]:
+    """The scene's ``render pov``: ``#include`` lines, then its raw top-level SDL (checked by
+    compiler/povraw.py), before procc's camera, lights and textures so that what they declare
+    can be used in a material's raw text."""
+    out = [f"#include {_string(name)}" for name in scene.pov_includes]
+    if scene.pov:
+        out.append("// render pov (raw SDL from the scene)\n" + "\n".join(scene.pov))
+    return out
+
+
+def warn_pov_only(scene: ir.Scene, target: str) -> None:
+    """Warn (procc.errors.warn) that the scene's raw POV-Ray SDL is left out of ``target``
+    (``OpenSCAD``, ``STL`` …): once for the scene's ``render pov`` and once per material."""
+    from procc.errors import warn
+    if scene.pov or scene.pov_includes:
+        warn(f"the scene's raw POV-Ray SDL (render pov) is left out of the {target} output",
+             scene.pov_origin, hint="render pov is written only to .pov files and POV-Ray stills")
+    for name, m in scene.materials.items():
+        if m.pov:
+            warn(f"material '{name}': its raw POV-Ray SDL (render pov) is left out of the "
+                 f"{target} output", m.origin,
+                 hint="render pov is written only to .pov files and POV-Ray stills")
 
 
 def emit_pov(scene: ir.Scene, version: str = "0.1.0") -> str:
@@ -1014,8 +1112,10 @@ def _emit_pov(scene: ir.Scene, version: str) -> str:
     source = header_text(scene.source or "<memory>")
     ctx = _context(scene)
     out = [f"// Generated by procc {version} from {source}", "#version 3.7;",
-           "global_settings { assumed_gamma 1.0 max_trace_level 10 }",
-           _guard("the camera", scene.camera.origin, lambda: _camera(scene.camera, scene.size))]
+           "global_settings { assumed_gamma 1.0 max_trace_level 10 }"]
+    out += _raw_scene(scene)
+    out.append(_guard("the camera", scene.camera.origin,
+                      lambda: _camera(scene.camera, scene.size)))
     out += [_guard("a light", lt.origin, lambda lt=lt: _light(lt)) for lt in scene.lights]
     out.append(_guard("the sky", None, lambda: _sky(scene.sky)))
     out += _materials(scene, ctx)

@@ -550,6 +550,8 @@ def emit_scad(scene: ir.Scene, *, mode: str = "auto", segments: int = 48) -> str
     if mode == "auto":
         total, largest = count_primitives(scene)
         mode = "csg" if total <= AUTO_LIMIT and largest <= AUTO_LIMIT else "mesh"
+    from procc.backends.pov import warn_pov_only
+    warn_pov_only(scene, "OpenSCAD")
     with np.errstate(all="ignore"):        # every number is checked before it is written
         body = _emit_csg(scene, segments) if mode == "csg" else _emit_mesh(scene, segments)
     return "\n".join(_header(scene, mode, int(segments)) + body).rstrip("\n") + "\n"

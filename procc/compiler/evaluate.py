@@ -19,12 +19,12 @@ from typing import Any, Callable, Iterator
 import numpy as np
 
 from procc import sandbox
-from procc.compiler import framing, ir, scatter
+from procc.compiler import framing, ir, povraw, scatter
 from procc.compiler.clock import ClockUse
 from procc.compiler.plugin import (EVALUATING, GENERATORS, SHAPE_FUNCS, Built, GenContext,  # noqa: F401
                                    Unbuilt, generator)
 from procc.compiler.expr import CallValue, Symbol, Value, describe
-from procc.compiler.props import Props, as_float, as_vec
+from procc.compiler.props import Props, as_float, as_vec, check_range
 from procc.compiler.scope import (ChainResolver, DeclInstance, DeclRef, ModuleScope,
                                   apply_overrides, block_names, eval_in, iteration_name)
 from procc.dsl import ast
@@ -87,6 +87,9 @@ class Evaluator:
 
     def _run(self) -> ir.Scene:
         self.errors: list[ProcError] = []
+        if self.options.sandbox and self.options.allow_pov_io:
+            raise EvalError("--allow-pov-io is refused under --sandbox",
+                            hint="a sandboxed scene may not use raw POV-Ray SDL at all")
         self.timeline = self.start_clock()
         if self.main.errors and not self.options.check_only:
             raise ProcErrors(list(self.main.errors))   # (check mode: check.py reports them)
@@ -205,6 +208,14 @@ class Evaluator:
                                 hint="lower the size, or raise the limit with --max-image N")
         out["size"] = size
         out["antialias"] = p.num("antialias", 0.3, lo=0.0, hi=3.0)
+        raw = povraw.read_render(p, "scene", self.options.sandbox)
+        if raw.span is not None:
+            here = self.main.path
+            base = os.getcwd() if here.startswith("<") else os.path.dirname(os.path.abspath(here))
+            io = self.options.allow_pov_io
+            out["pov_includes"] = povraw.include_files(raw, base, io, self.assets)
+            out["pov"] = povraw.checked_texts(raw, io, frozenset(out["pov_includes"]))
+            out["pov_origin"] = raw.span
         out["quality"] = self.options.quality or p.int("quality", 9, lo=0, hi=11)
         return out
 
@@ -719,7 +730,8 @@ def _image_asset(p: Props, ref: DeclRef, name: str, assets: dict[str, bytes]) ->
     v, it = got
     span = it.args[0].value.span if it.args else it.span
     if not isinstance(v, str) or not v:
-        raise EvalError('\'image\' takes a file name: image "map.png"', span)
+        raise EvalError('\'image\' takes a file name or an escape fractal: image "map.png"',
+                        span)
     ext = v.rsplit(".", 1)[-1].lower() if "." in v else ""
     if ext not in IMAGE_EXTENSIONS:
         raise EvalError(f"'image' needs a {', '.join(IMAGE_EXTENSIONS)} file, got \"{v}\"", span)
@@ -755,17 +767,81 @@ def build_material(ref: DeclRef, name: str, seed: int, assets: dict[str, bytes])
         kwargs["ior"] = p.num("ior", lo=1.0, hi=5.0)
     if p.has("bumps"):
         kwargs["normal_bumps"] = p.num("bumps", lo=0.0, hi=10.0)
-    if p.has("scale"):
-        kwargs["normal_scale"] = p.num("scale", lo=1e-6)
     color = p.color("color", (0.8, 0.8, 0.8))
     if any(not 0.0 <= c <= 1.0 for c in color):
         it = p.item("color")
         raise EvalError("colour components must be between 0 and 1", it.span if it else None)
-    if p.has("image"):
-        kwargs["image"] = _image_asset(p, ref, name, assets)
-        if p.has("scale"):
-            kwargs["image_scale"] = kwargs["normal_scale"]
+    _image_mapping(p, ref, name, assets, kwargs)
+    ev = EVALUATING.get()
+    opts = ev.options if ev is not None else Options()
+    raw = povraw.read_render(p, "material", opts.sandbox)
+    if raw.texts:
+        kwargs["pov"] = povraw.checked_texts(raw, opts.allow_pov_io)
     return ir.Material(name, color=color, origin=ref.decl.span, **kwargs)
+
+
+# `on PLANE`: the plane the image lies in, and so the axis it is projected along (planes, not
+# axes, because `x` separates values: `size 800 x 600`)
+_PLANES = {"xy": "z", "xz": "y", "yz": "x"}
+_REPEATS = ("tiled", "once", "mirror")
+
+
+def _image_mapping(p: Props, ref: DeclRef, name: str, assets: dict[str, bytes],
+                   kwargs: dict[str, Any]) -> None:
+    """``scale``, and a material's image with its own mapping: ``image SRC [on xy|xz|yz]
+    [tiled|once|mirror]``, ``rotate A`` (degrees, in the image's plane) and ``translate [u, v]``."""
+    if p.has("scale"):
+        v, it = p.first("scale")  # type: ignore[misc]
+        span = it.args[0].value.span
+        if isinstance(v, np.ndarray) and v.ndim == 1 and len(v) == 2 and p.has("image"):
+            s2 = tuple(check_range(float(x), span, "scale", 1e-6, None) for x in v)
+            kwargs["image_scale"] = (s2[0], s2[1])
+        else:
+            kwargs["normal_scale"] = p.num("scale", lo=1e-6)
+            if p.has("image"):
+                kwargs["image_scale"] = kwargs["normal_scale"]
+    for key in ("rotate", "translate", "image"):
+        it = p.item(key)
+        if it is not None and key != "image" and not p.has("image"):
+            raise EvalError(f"'{key}' moves the material's image: this material has none",
+                            it.span, hint="give it an image \"file.png\" or an escape fractal")
+    if not p.has("image"):
+        return
+    if p.has("rotate"):
+        kwargs["image_rotate"] = p.num("rotate")
+    if p.has("translate"):
+        t = p.vec("translate", size=2)
+        kwargs["image_translate"] = (float(t[0]), float(t[1]))
+    it = p.item("image")
+    assert it is not None
+    src = p.value(it.args[0].value, symbols_ok=True) if it.args else None
+    if isinstance(src, DeclRef) and src.decl.kind == "escape":
+        ev = EVALUATING.get()
+        assert ev is not None
+        tex = ev.materials[ev.texture_material(src, it.args[0].value.span)]
+        kwargs["image"] = tex.image
+        kwargs.setdefault("diffuse", tex.diffuse)
+        kwargs.setdefault("emission", tex.emission)
+    else:
+        kwargs["image"] = _image_asset(p, ref, name, assets)
+    words = list(it.args[1:])
+    while words:
+        a = words.pop(0)
+        w = a.value.parts[0] if isinstance(a.value, ast.Name) and len(a.value.parts) == 1 \
+            else None
+        if isinstance(a.value, ast.Bool) and a.value.value and words:
+            axis = words.pop(0)
+            plane = axis.value.parts[0] if isinstance(axis.value, ast.Name) else None
+            if plane not in _PLANES or axis.sep is not None:
+                raise EvalError("'on' takes the plane the image lies in: xy (the default), xz "
+                                "(floors) or yz", axis.value.span)
+            kwargs["image_axis"] = _PLANES[plane]
+        elif w in _REPEATS:
+            kwargs["image_repeat"] = w
+        else:
+            raise EvalError("after the image: on xy|xz|yz (the plane it lies in) and tiled, "
+                            "once or mirror", a.value.span,
+                            hint=did_you_mean(str(w), list(_REPEATS)) if w else None)
 
 
 def evaluate(program: Program, options: Options,

@@ -51,9 +51,21 @@ class Material:
     translucency: float = 0.0      # POV 3.7 subsurface-free back-lighting (diffuse albedo split)
     emission: float = 0.0
     image: str | None = None       # image map file name (an entry of Scene.assets)
-    image_scale: float = 1.0
+    image_scale: float | tuple[float, float] = 1.0   # the image's size: uniform, or along u, v
     normal_bumps: float = 0.0      # bump amplitude (POV normal { bumps })
     normal_scale: float = 1.0
+    # The image's own mapping, independent of the object's transform: the unit square is
+    # scaled, turned by image_rotate degrees in its plane, moved by image_translate (u, v), and
+    # projected along image_axis ("z": POV-Ray's default, "y": onto floors, "x"); image_repeat
+    # is "tiled" (POV-Ray's default), "once" (one copy over the material's colour) or "mirror"
+    # (every other copy flipped, so neighbouring copies meet without a seam).
+    image_axis: str = "z"
+    image_repeat: str = "tiled"
+    image_rotate: float = 0.0
+    image_translate: tuple[float, float] = (0.0, 0.0)
+    # Raw POV-Ray SDL written where the material is applied to an object, after its texture and
+    # interior (checked by compiler/povraw.py; other backends ignore it, with a warning).
+    pov: tuple[str, ...] = ()
     origin: SourceSpan | None = None
 
 
@@ -273,6 +285,11 @@ class Scene:
     frames: int = 1                      # an animation's frame count (1: a still)
     fps: float = 24.0                    # its frames per second
     frame: int = 0                       # the frame this scene shows
+    # Raw POV-Ray SDL (scene `render pov`): files to #include (asset names written beside the
+    # .pov, or standard include names) and top-level text, both checked by compiler/povraw.py
+    pov_includes: tuple[str, ...] = ()
+    pov: tuple[str, ...] = ()
+    pov_origin: SourceSpan | None = None  # the first scene `render pov` (for warnings)
 
 
 # ---------------------------------------------------------------------------------------------

@@ -16,7 +16,9 @@ from procc.compiler.generators import KINDS, MODULES, Schema
 
 _FINISH = ["color", "transmit", "filter", "ambient", "diffuse", "specular", "roughness", "phong",
            "reflection", "metallic", "ior", "translucency", "emission", "image", "bumps", "scale"]
-MATERIAL: Schema = {k: None for k in _FINISH}
+# `image SRC [on xy|xz|yz] [tiled|once|mirror]` with `scale`, `rotate` and `translate` of the image;
+# `render pov "SDL"`: raw POV-Ray SDL (compiler/povraw.py checks it)
+MATERIAL: Schema = {k: None for k in _FINISH + ["rotate", "translate", "render"]}
 
 CAMERA: Schema = {"at": None, "look_at": None, "angle": None, "orthographic": None,
                   "fit": None, "view": None, "from": None, "margin": None}
@@ -24,6 +26,7 @@ LIGHT: Schema = {"at": None, "color": None, "shadows": None, "area": None}
 SCENE: Schema = {
     "camera": CAMERA, "light": LIGHT, "sky": None, "ground": {"material": None},
     "size": None, "antialias": None, "quality": None, "seed": None, "frames": None, "fps": None,
+    "render": None,     # `render pov "SDL"`, `render pov include "file.inc"`
 }
 
 #: Option-word properties outside generator blocks: the scene's `ground` and `material`, a
@@ -41,8 +44,10 @@ class BlockInfo:
     runtime: dict[tuple[str, str], frozenset[str]] = field(default_factory=dict)
 
 
-_MATERIAL = BlockInfo(MATERIAL)
-SCENE_BLOCK = BlockInfo(SCENE)
+#: `render`'s option words (`render pov include "x.inc"`) are words, not names to look up
+_RAW = frozenset({"render"})
+_MATERIAL = BlockInfo(MATERIAL, SYMBOLIC | _RAW)
+SCENE_BLOCK = BlockInfo(SCENE, SYMBOLIC | _RAW)
 
 
 def declaration_kinds() -> list[str]:

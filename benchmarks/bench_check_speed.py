@@ -15,7 +15,9 @@ The same process times, best of a few runs:
 
 Prints MB/s of each and the ratios check / tokenize and check / json.  The goal is 1 MB/s
 for ``check``.  Measured 2026-12-24 on the shared 2-core machine (busy, so ±20 %), 40,000
-lines: lark 0.07 MB/s, read 1.3 MB/s, check 0.58 MB/s (before: check 0.06 MB/s).
+lines: lark 0.07 MB/s, read 1.3 MB/s, check 0.58 MB/s (before: check 0.06 MB/s); with the
+cyclic collector spaced out inside API calls and unrolled node constructors: read 1.17 MB/s,
+check 0.69 MB/s, tokenize 0.78 MB/s on the same machine (check / tokenize 1.1x).
 
     python benchmarks/bench_check_speed.py            # 40,000 lines
     python benchmarks/bench_check_speed.py --quick    # 4,000 lines

@@ -19,7 +19,9 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
+import gc
 import os
+import threading
 from pathlib import Path
 from typing import Any, Iterator
 
@@ -39,12 +41,37 @@ FORMATS = tuple(formats.FORMATS)                                   # ("pov", "pn
 MESH_FORMATS = tuple(f.ext for f in formats.FORMATS.values() if f.mesh)
 
 
+# A scene's syntax tree and IR are many small acyclic objects: with CPython's default
+# thresholds (700, 10, 10) the cyclic collector ran ~half of the time of checking 40,000 place
+# lines, to free nothing (reference counting frees them).  Inside an API call it runs less often.
+_SPACED = (100_000, 50, 100)
+_spacing = threading.Lock()
+_spaced_calls = [0, (700, 10, 10)]            # calls inside, the thresholds before the first
+
+
+@contextlib.contextmanager
+def _fewer_collections() -> Iterator[None]:
+    with _spacing:
+        if _spaced_calls[0] == 0:
+            _spaced_calls[1] = gc.get_threshold()
+            gc.set_threshold(*_SPACED)
+        _spaced_calls[0] += 1
+    try:
+        yield
+    finally:
+        with _spacing:
+            _spaced_calls[0] -= 1
+            if _spaced_calls[0] == 0:
+                gc.set_threshold(*_spaced_calls[1])
+
+
 @contextlib.contextmanager
 def _budget(seconds: float | None) -> Iterator[None]:
     """The block under a time budget of ``seconds`` (None: none of its own; see
-    ``procc.errors.time_limit``); running out raises LimitExceeded."""
+    ``procc.errors.time_limit``), with the cyclic garbage collector spaced out; running out
+    raises LimitExceeded."""
     try:
-        with time_limit(seconds):
+        with time_limit(seconds), _fewer_collections():
             yield
     except OutOfTime as err:
         raise out_of_time(err.seconds) from None

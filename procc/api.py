@@ -373,21 +373,23 @@ def _write(scene: ir.Scene, out: str, staging: Staging | None, kw: dict[str, Any
 
 def render(scene: ir.Scene, png: str, *, renderer: str = "povray", size: tuple[int, int] | None
            = None, quality: int | None = None, pov_path: str | None = None, quiet: bool = False,
-           staging: Staging | None = None, max_seconds: float | None = None, **kw: Any) -> None:
+           staging: Staging | None = None, max_seconds: float | None = None,
+           finish_early: bool = False, **kw: Any) -> None:
     """Render a still with POV-Ray (default) or OpenSCAD; never leaves a partial PNG.
 
     ``pov_path``: render that .pov (POV-Ray only): the one staged in ``staging`` when it is
     there (its assets beside it), else the file on disk, whose assets are expected beside it.
     Otherwise the scene is emitted to a scratch file, with its assets, in a private folder
     that is removed afterwards.  With ``staging`` the still is installed by its commit.
-    ``max_seconds``: the time budget (the renderer is stopped when it runs out)."""
+    ``max_seconds``: the time budget (the renderer is stopped when it runs out).
+    ``finish_early``: POV-Ray is stopped once its PNG is complete, not waited for (previews)."""
     with _budget(max_seconds):
-        _render(scene, png, renderer, size, quality, pov_path, quiet, staging, kw)
+        _render(scene, png, renderer, size, quality, pov_path, quiet, staging, kw, finish_early)
 
 
 def _render(scene: ir.Scene, png: str, renderer: str, size: tuple[int, int] | None,
             quality: int | None, pov_path: str | None, quiet: bool, staging: Staging | None,
-            kw: dict[str, Any]) -> None:
+            kw: dict[str, Any], finish_early: bool = False) -> None:
     from procc import renderers as R
     width, height = size or scene.size
     if renderer not in ("povray", "openscad"):
@@ -402,7 +404,8 @@ def _render(scene: ir.Scene, png: str, renderer: str, size: tuple[int, int] | No
         try:
             if renderer == "povray":
                 R.render_pov(src, out, size=(width, height), quality=quality or scene.quality,
-                             antialias=scene.antialias, quiet=quiet, timeout=left)
+                             antialias=scene.antialias, quiet=quiet, timeout=left,
+                             finish_early=finish_early)
             else:
                 R.render_scad(src, out, size=(width, height), camera=scene.camera, quiet=quiet,
                               timeout=left)

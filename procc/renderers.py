@@ -28,6 +28,7 @@ XVFB_HINT = "install it with: apt-get install -y xvfb (or run scripts/setup)"
 SCAD_FOV = 22.5          # OpenSCAD 2021.01's fixed vertical field of view, degrees
 _XVFB_SCREEN = "-screen 0 1280x1024x24"
 _PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
+_PNG_END = b"\x00\x00\x00\x00IEND\xaeB`\x82"       # the IEND chunk: length, type, CRC
 _KEEP_HEAD = 1 << 20     # bytes of tool output kept from the start (errors come first) …
 _KEEP_TAIL = 256         # … and chunks kept from the end
 
@@ -159,13 +160,14 @@ def _call_off(watch: tuple[subprocess.Popen[bytes], int] | None) -> None:
 
 
 def _run(cmd: list[str], cwd: str, timeout: float | None,
-         on_output: Callable[[str], None] | None = None, *, children: bool = False
-         ) -> tuple[int, str]:
+         on_output: Callable[[str], None] | None = None, *, children: bool = False,
+         done: Callable[[], bool] | None = None) -> tuple[int, str]:
     """Run ``cmd``, streaming its merged stdout/stderr to ``on_output``; kill it on any
     interruption (timeout, KeyboardInterrupt, SIGTERM and ``--max-seconds``, which procc
     raises as KeyboardInterrupt) before re-raising.  The tool dies with procc even when procc
     is killed outright: by ``PR_SET_PDEATHSIG``, and for a tool that runs ``children`` by a
-    watchdog process."""
+    watchdog process.  ``done``: asked every few milliseconds; once it says the tool's work
+    is complete, the tool is stopped without waiting for it to shut down (status 0)."""
     # A session of its own, so that stopping it also stops its children (xvfb-run's Xvfb), and
     # a Ctrl-C at the terminal reaches procc only, which then stops the tool and cleans up.
     proc = subprocess.Popen(cmd, cwd=cwd, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
@@ -175,9 +177,11 @@ def _run(cmd: list[str], cwd: str, timeout: float | None,
     watch = None
     try:
         watch = _watchdog(proc.pid) if children else None
-        return _collect(proc, timeout, on_output)
+        return _collect(proc, timeout, on_output, done)
     except BaseException:
-        _stop(proc)
+        # a tool of one process (POV-Ray) is killed at once: it has nothing to clean up that
+        # the caller does not remove; one with children gets SIGTERM first (xvfb-run's Xvfb)
+        _stop(proc, at_once=not children)
         raise
     finally:
         proc.stdout.close()
@@ -185,18 +189,24 @@ def _run(cmd: list[str], cwd: str, timeout: float | None,
 
 
 def _collect(proc: subprocess.Popen[bytes], timeout: float | None,
-             on_output: Callable[[str], None] | None) -> tuple[int, str]:
-    """Read a running tool's output until it exits; its exit status and the output."""
+             on_output: Callable[[str], None] | None,
+             done: Callable[[], bool] | None = None) -> tuple[int, str]:
+    """Read a running tool's output until it exits (or ``done()``); its exit status and the
+    output."""
     assert proc.stdout is not None
     deadline = None if timeout is None else time.monotonic() + timeout
     capture = _Capture()
+    poll = 1.0 if done is None else 0.02
     with selectors.DefaultSelector() as sel:
         sel.register(proc.stdout, selectors.EVENT_READ)
         while True:
             left = None if deadline is None else deadline - time.monotonic()
             if left is not None and left <= 0:
                 raise _Timeout()
-            if not sel.select(timeout=1.0 if left is None else min(left, 1.0)):
+            if done is not None and done():
+                _stop(proc, at_once=True)
+                return 0, capture.text()
+            if not sel.select(timeout=poll if left is None else min(left, poll)):
                 continue
             data = os.read(proc.stdout.fileno(), 65536)
             if not data:
@@ -212,10 +222,12 @@ def _collect(proc: subprocess.Popen[bytes], timeout: float | None,
     return rc, capture.text()
 
 
-def _stop(proc: subprocess.Popen[bytes]) -> None:
+def _stop(proc: subprocess.Popen[bytes], at_once: bool = False) -> None:
     """Stop a tool and its process group: SIGTERM (xvfb-run then removes its X server), and
-    SIGKILL after 2 s."""
-    for sig, wait in ((signal.SIGTERM, 2.0), (signal.SIGKILL, None)):
+    SIGKILL after 2 s; ``at_once``: SIGKILL (a tool whose work is complete)."""
+    steps = ((signal.SIGKILL, None),) if at_once else ((signal.SIGTERM, 2.0),
+                                                        (signal.SIGKILL, None))
+    for sig, wait in steps:
         try:
             os.killpg(proc.pid, sig)
         except ProcessLookupError:
@@ -362,7 +374,8 @@ def povray_command(exe: str, pov_name: str, out_path: str, size: tuple[int, int]
 
 def render_pov(pov_path: str, png_path: str, *, size: tuple[int, int] = (640, 480),
                quality: int = 9, antialias: float = 0.3, threads: int | None = None,
-               quiet: bool = False, timeout: float | None = None) -> None:
+               quiet: bool = False, timeout: float | None = None,
+               finish_early: bool = False) -> None:
     """Render a .pov file to a PNG with POV-Ray.
 
     Parameters
@@ -383,6 +396,10 @@ def render_pov(pov_path: str, png_path: str, *, size: tuple[int, int] = (640, 48
         No progress bar.
     timeout : float, optional
         Seconds before POV-Ray is killed.
+    finish_early : bool
+        Return as soon as POV-Ray has written a complete PNG (its last chunk, IEND, is on
+        disk), stopping it instead of waiting the ~0.3 s it takes to print its statistics and
+        shut down (procc watch's previews).
 
     Raises
     ------
@@ -408,7 +425,9 @@ def render_pov(pov_path: str, png_path: str, *, size: tuple[int, int] = (640, 48
         cmd = povray_command(exe, os.path.basename(pov), tmp, (w, h), quality, antialias,
                              threads)
         try:
-            rc, output = _run_with_progress(cmd, os.path.dirname(pov), w * h, quiet, timeout)
+            done = (lambda: _png_complete(tmp)) if finish_early else None
+            rc, output = _run_with_progress(cmd, os.path.dirname(pov), w * h, quiet, timeout,
+                                            done)
             if rc != 0:
                 raise pov_error(output, pov, rc)
             _finish(tmp, "POV-Ray")
@@ -419,11 +438,22 @@ def render_pov(pov_path: str, png_path: str, *, size: tuple[int, int] = (640, 48
             _remove(os.path.splitext(tmp)[0] + ".pov-state")   # left when povray is killed
 
 
+def _png_complete(path: str) -> bool:
+    """Whether the file at ``path`` ends with a PNG's IEND chunk (a PNG written to the end)."""
+    try:
+        with open(path, "rb") as fh:
+            fh.seek(-12, os.SEEK_END)
+            return fh.read() == _PNG_END
+    except OSError:                 # not there yet, or shorter than 12 bytes
+        return False
+
+
 def _run_with_progress(cmd: list[str], cwd: str, pixels: int, quiet: bool,
-                       timeout: float | None) -> tuple[int, str]:
+                       timeout: float | None, done: Callable[[], bool] | None = None
+                       ) -> tuple[int, str]:
     """Run POV-Ray, feeding its ``Rendered N of M pixels`` lines to a 'render' progress bar."""
     if quiet:
-        return _run(cmd, cwd, timeout)
+        return _run(cmd, cwd, timeout, done=done)
     with Progress("render", pixels) as bar:
         tail = [""]
 
@@ -435,7 +465,7 @@ def _run_with_progress(cmd: list[str], cwd: str, pixels: int, quiet: bool,
                 bar.total = max(float(total), 1.0)
                 bar.update(float(done))
 
-        return _run(cmd, cwd, timeout, feed)
+        return _run(cmd, cwd, timeout, feed, done=done)
 
 
 # ---------------------------------------------------------------------------------------------

@@ -31,13 +31,13 @@ newer change as the outputs are).
 Ctrl-C (SIGINT) or SIGTERM stops the watcher cleanly: the work under way is stopped the same
 way, no partial file is left, and :func:`watch` returns 0.
 
-The builds share one ``Options.session`` (the evaluator keeps there the build of each
-declaration that does not depend on the animation clock).  That reuse is right across edits
-only if the evaluator's cache checks the declaration's content; until it does
-(``procc.compiler.evaluate.SESSION_CHECKS_CONTENT``) the session is emptied before every build.
-It is emptied in any case when an image or mesh the scene reads changes (a declaration's text
-does not show a file's content), and the state of simulations (kept per frame of an
-animation) never outlives one build.
+The builds share one ``Options.session``: the evaluator keeps there the build of each
+declaration that does not depend on the animation clock, under a digest of the declaration's
+content and of everything it names (``procc.compiler.clock.fingerprint``), so a save rebuilds
+only the declarations it changed (``procc.compiler.evaluate.SESSION_CHECKS_CONTENT``).  The
+session is emptied when an image or mesh the scene reads changes (a declaration's text does
+not show a file's content), and the state of simulations (kept per frame of an animation)
+never outlives one build.
 """
 
 from __future__ import annotations
@@ -583,7 +583,7 @@ class _Watcher:
         with Staging() as st, self._stoppable():
             api.render(fast, pngs[0], renderer=self.renderer, size=size,
                        quality=PREVIEW_QUALITY, quiet=True, scad_mode=self.scad_mode,
-                       staging=st)
+                       staging=st, finish_early=True)
             first = st.temporary(pngs[0])
             assert first is not None
             for other in pngs[1:]:

@@ -306,7 +306,7 @@ def test_a_new_import_is_watched_from_the_next_build_on(tmp_path: Path) -> None:
 
 def test_an_edited_declaration_is_built_again(tmp_path: Path) -> None:
     """The builds of declarations are not kept from a text that has changed since (the
-    evaluator's session cache is keyed by name and arguments, not content)."""
+    evaluator's session cache checks the declaration's content: tests/test_session_reuse.py)."""
     scene = tmp_path / "scene.proc"
     scene.write_text("""scene { camera { at [0, 2, -6] look_at [0, 1, 0] } light { at [5, 8, -5] } }
 lsystem plant {

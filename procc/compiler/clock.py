@@ -10,6 +10,7 @@ terrain under a flying camera is built once, not once per frame.
 from __future__ import annotations
 
 import dataclasses
+import hashlib
 from typing import Any, Iterator
 
 from procc.compiler.expr import CLOCK_NAMES
@@ -50,15 +51,44 @@ class ClockUse:
         return found
 
     def _name(self, n: ast.Name, scope: ModuleScope) -> bool:
-        head = n.parts[0]
-        if head in scope.params:
-            return self._item(("param", head), scope.params[head].value, scope)
-        if head in scope.decls:
-            return self._item(("decl", head), scope.decls[head], scope)
-        if head in scope.namespaces and len(n.parts) > 1:
-            other = scope.scope_of(scope.namespaces[head])
-            return self._name(ast.Name(n.parts[1:], n.span), other)
-        if head in scope.imported:
-            path, member = scope.imported[head]
-            return self._name(ast.Name((member, *n.parts[1:]), n.span), scope.scope_of(path))
-        return head in CLOCK_NAMES
+        hit = resolve(n, scope)
+        if hit is None:
+            return n.parts[0] in CLOCK_NAMES
+        key, node, where = hit
+        return self._item(key, node, where)
+
+
+def resolve(n: ast.Name, scope: ModuleScope
+            ) -> tuple[tuple[str, str], Any, ModuleScope] | None:
+    """The module-level item a name refers to: its kind and name (``("param", "n")``,
+    ``("decl", "tree")``), its node and the scope it is in, members of imported modules
+    followed to the end; None for anything else (a builtin, a local, ``frame`` or ``time``)."""
+    head = n.parts[0]
+    if head in scope.params:
+        return ("param", head), scope.params[head].value, scope
+    if head in scope.decls:
+        return ("decl", head), scope.decls[head], scope
+    if head in scope.namespaces and len(n.parts) > 1:
+        return resolve(ast.Name(n.parts[1:], n.span), scope.scope_of(scope.namespaces[head]))
+    if head in scope.imported:
+        path, member = scope.imported[head]
+        return resolve(ast.Name((member, *n.parts[1:]), n.span), scope.scope_of(path))
+    return None
+
+
+def fingerprint(decl: ast.Decl, scope: ModuleScope, *extra: Any) -> str:
+    """A digest of a declaration and of everything it names, followed to the end (params,
+    lets, declarations, members of imported modules), spans included, and of ``extra``: two
+    builds of one instance whose digests are equal build the same (the files it reads aside:
+    procc watch forgets every build when one of those changes)."""
+    seen: dict[tuple[str, ...], str] = {}
+    todo: list[tuple[tuple[str, str], Any, ModuleScope]] = [(("decl", decl.name), decl, scope)]
+    while todo:
+        key, node, where = todo.pop()
+        full = (where.path, *key)
+        if full in seen:
+            continue
+        seen[full] = repr(node)
+        todo += [hit for n in _names(node) if (hit := resolve(n, where)) is not None]
+    text = repr((sorted(seen.items()), extra))
+    return hashlib.sha256(text.encode("utf-8", "surrogatepass")).hexdigest()

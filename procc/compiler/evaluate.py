@@ -20,7 +20,7 @@ import numpy as np
 
 from procc import sandbox
 from procc.compiler import framing, ir, povraw, scatter
-from procc.compiler.clock import ClockUse
+from procc.compiler.clock import ClockUse, fingerprint
 from procc.compiler.plugin import (EVALUATING, GENERATORS, SHAPE_FUNCS, Built, GenContext,  # noqa: F401
                                    Unbuilt, generator)
 from procc.compiler.expr import CallValue, Symbol, Value, describe
@@ -31,12 +31,15 @@ from procc.dsl import ast
 from procc.dsl.imports import Program
 from procc.settings import Options, decl_rng, derive_rng, lazy_rng
 from procc.errors import (EvalError, LimitExceeded, ProcError, ProcErrors, SourceSpan,
-                          check_memory, did_you_mean, out_of_memory)
+                          check_memory, collect_warnings, did_you_mean, out_of_memory, warn)
 from procc.limits import LIMIT
 
 
 PRIMITIVES = ("sphere", "box", "cylinder", "cone", "torus", "plane", "mesh")
 MAX_FRAMES = 100_000        # frames of one animation, at most
+# The builds an Options.session keeps are checked against the declaration's content (see
+# Evaluator.digest): a session may be shared by builds of edited texts (procc watch).
+SESSION_CHECKS_CONTENT = True
 
 
 class Evaluator:
@@ -59,6 +62,7 @@ class Evaluator:
         self.asset_names: set[str] = set()          # every asset name handed out
         self.repeat_count = 0
         self.clock_use = ClockUse()
+        self.digests: dict[tuple[str, str], str] = {}   # (module, declaration) -> digest
         self.instances: dict[str, DeclInstance] = {}    # built key -> its instance
         self.scatter_stats: list[dict[str, Any]] = []   # one per `place … on … count N`
         self._predicted = False                     # inside a repeat whose total was foreseen
@@ -444,17 +448,21 @@ class Evaluator:
             article = "an" if decl.kind[0] in "aeiou" else "a"
             raise EvalError(f"'{decl.name}' is {article} {decl.kind}, which cannot be placed", span)
         self.instances[key] = inst
-        kept = self._kept(inst, key)
+        session = self.options.session
+        digest = self.digest(inst) if session is not None else ""
+        kept = self._kept(inst, key, digest)
         if kept is not None:
             return kept
         self.building.add(key)
         before = set(self.materials)
         assets_before = set(self.assets)
         declared_before, built_before = set(self.declarations), set(self.built)
+        warned: list[Any] = []
         try:
             ctx = self.gen_context(inst)
             try:
-                built = builder(ctx)
+                with collect_warnings() as warned:
+                    built = builder(ctx)
             except Unbuilt:
                 built = ctx.stand_in()
             except ProcError:
@@ -466,6 +474,8 @@ class Evaluator:
                                     decl.name_span) from None
         finally:
             self.building.discard(key)
+            for w in warned:            # on to the build's own list (and kept with the build)
+                warn(w.message, w.span, w.hint)
         for name in set(self.materials) - before:   # the generator's own materials point at it
             if self.materials[name].origin is None:
                 self.materials[name] = dataclasses.replace(self.materials[name],
@@ -477,11 +487,11 @@ class Evaluator:
             built.stats.setdefault("name", key)
             built.stats.setdefault("kind", decl.kind)
         self._declare(key, built)
-        session = self.options.session
         if session is not None and not self.options.check_only and not ctx.reads_clock \
                 and not self.clock_use.declaration(decl, inst.ref.scope):
             session[("built", key)] = (
-                built, {m: self.materials[m] for m in set(self.materials) - before},
+                digest, tuple(warned), built,
+                {m: self.materials[m] for m in set(self.materials) - before},
                 {a: self.assets[a] for a in set(self.assets) - assets_before},
                 # what the builder declared and built on the way (surfaces, models)
                 {d: self.declarations[d] for d in self.declarations if d not in declared_before
@@ -496,14 +506,28 @@ class Evaluator:
         self.declarations[key] = ir.Placed(built.placed.shape, built.placed.transform, None,
                                            built.placed.name, built.placed.origin)
 
-    def _kept(self, inst: DeclInstance, key: str) -> str | None:
-        """An animation's later frame: the build of a declaration that does not depend on the
-        clock (compiler/clock.py), with its materials and assets, kept from an earlier frame."""
+    def digest(self, inst: DeclInstance) -> str:
+        """The content of an instance's declaration and of all it names (compiler/clock.py:
+        fingerprint), with the options a build depends on (seed, ``-D`` values, limits): a
+        kept build serves only an equal digest."""
+        ref = inst.ref
+        at = (ref.scope.path, ref.decl.name)
+        if at not in self.digests:
+            opts = dataclasses.replace(self.options, session=None, frame=0, progress=False)
+            self.digests[at] = fingerprint(ref.decl, ref.scope, repr(opts))
+        return self.digests[at]
+
+    def _kept(self, inst: DeclInstance, key: str, digest: str) -> str | None:
+        """The build of a declaration that does not depend on the clock (compiler/clock.py),
+        with its materials, assets and warnings, kept from an earlier build of the same
+        content: an animation's earlier frame, or an earlier build in ``procc watch``."""
         session = self.options.session
         kept = session.get(("built", key)) if session is not None else None
-        if kept is None or self.options.check_only:
+        if kept is None or self.options.check_only or kept[0] != digest:
             return None
-        built, materials, assets, declarations, inner = kept
+        _, warned, built, materials, assets, declarations, inner = kept
+        for w in warned:
+            warn(w.message, w.span, w.hint)
         self.materials.update(materials)
         self.assets.update(assets)
         self.asset_names.update(assets)

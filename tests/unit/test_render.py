@@ -73,6 +73,41 @@ def test_render_is_bit_identical_across_runs(tmp_path: Path) -> None:
 
 
 @needs_povray
+def test_finishing_early_gives_the_same_still_and_leaves_no_povray(tmp_path: Path) -> None:
+    """finish_early stops POV-Ray once its PNG ends with IEND: the still is the one a full run
+    writes, byte for byte, and no POV-Ray of this render is left running."""
+    (tmp_path / "s.pov").write_text(SCENE)
+    full, early = tmp_path / "full.png", tmp_path / "early.png"
+    render.render_pov(str(tmp_path / "s.pov"), str(full), size=(64, 48), threads=1, quiet=True)
+    render.render_pov(str(tmp_path / "s.pov"), str(early), size=(64, 48), threads=1, quiet=True,
+                      finish_early=True)
+    assert early.read_bytes() == full.read_bytes()
+    assert _leftovers(tmp_path, {"s.pov", "full.png", "early.png"}) == []
+    running = [p for p in Path("/proc").iterdir() if p.name.isdigit()
+               and str(tmp_path).encode() in _cmdline(p)]
+    assert running == []
+
+
+def _cmdline(proc: Path) -> bytes:
+    try:
+        return (proc / "cmdline").read_bytes()
+    except OSError:
+        return b""
+
+
+def test_png_complete_needs_the_iend_chunk(tmp_path: Path) -> None:
+    png = tmp_path / "x.png"
+    Image.new("RGB", (4, 4), (10, 20, 30)).save(png)
+    data = png.read_bytes()
+    assert render._png_complete(str(png))
+    png.write_bytes(data[:-1])
+    assert not render._png_complete(str(png))
+    png.write_bytes(data[:5])
+    assert not render._png_complete(str(png))
+    assert not render._png_complete(str(tmp_path / "missing.png"))
+
+
+@needs_povray
 def test_progress_reaches_every_pixel(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     seen: list[tuple[float, float]] = []
 

@@ -1,4 +1,5 @@
-"""`place X on TERRAIN count N …`: exact counts, spacing, limits, alignment and variants."""
+"""`place X on TERRAIN count N …`: exact counts, spacing, limits, alignment and variants; and
+`place X on OBJECT …` on any declared object's surface."""
 
 from __future__ import annotations
 
@@ -103,7 +104,7 @@ def test_align_tilts_copies_to_the_normal(proc_file: ProcFile, tmp_path: Path) -
 
 @pytest.mark.parametrize("line, message", [
     ("place bush count 5\n", "'count' scatters copies: it needs `on TERRAIN`"),
-    ("place bush on bush count 5\n", "`on` takes a terrain, not the lsystem 'bush'"),
+    ("place bush on 3 count 5\n", "`on` takes a terrain or a declared object, not "),
     ("place bush on hills\n", "`on` needs the number of copies: count N"),
     ("place bush on hills count 500 spacing 5\n", "cannot scatter 500 copies on 'hills': only"),
     ("place sphere(1) on hills count 3 variants 2\n", "variants makes members of a stochastic"),
@@ -114,3 +115,80 @@ def test_scatter_errors(proc_file: ProcFile, tmp_path: Path, line: str, message:
     done = run_procc("scene.proc", "-o", "s.pov", cwd=tmp_path, timeout=120)
     assert done.returncode == 1 and message in done.stderr, done.stderr
     assert "scene.proc:16:" in done.stderr and "^" in done.stderr
+
+
+SLAB = """ifs slab { base box(4)  depth 1  maps { scale [0.5, 0.125, 0.5] } }
+place slab
+"""
+
+
+def _on_slab(points: np.ndarray) -> np.ndarray:
+    """How far each point is from the surface of the box 2 x 0.5 x 2 around the origin."""
+    half = np.array([1.0, 0.25, 1.0])
+    q = np.abs(points) - half
+    return np.abs(np.where(np.all(q <= 0, axis=1), q.max(axis=1),
+                           np.linalg.norm(np.maximum(q, 0), axis=1)))
+
+
+def test_copies_on_a_declared_object_lie_on_its_surface(proc_file: ProcFile,
+                                                        tmp_path: Path) -> None:
+    path = proc_file(SLAB + "place sphere(0.01) on slab count 200 spacing 0.1\n")
+    scene = procc.build(str(path))
+    pts = _points(scene)
+    assert pts.shape == (200, 3)
+    assert _on_slab(pts).max() < 1e-9
+    d = min(math.dist(a, b) for a, b in itertools.combinations(pts, 2))
+    assert d >= 0.1
+    # uniform by area: the top and bottom are 8 of the 12 square units of surface
+    flat = np.isclose(np.abs(pts[:, 1]), 0.25)
+    assert 0.55 < flat.mean() < 0.8
+    stats = next(s for s in scene.stats if s.get("kind") == "scatter")
+    assert (stats["name"], stats["count"]) == ("sphere on slab", 200)
+
+
+def test_slope_and_height_pick_parts_of_an_object(proc_file: ProcFile, tmp_path: Path) -> None:
+    top = procc.build(str(proc_file(SLAB + "place sphere(0.01) on slab count 50 slope [0, 10]\n")))
+    assert np.allclose(_points(top)[:, 1], 0.25)
+    under = procc.build(str(proc_file(SLAB + "place sphere(0.01) on slab count 50 "
+                                             "slope [170, 180]\n")))
+    assert np.allclose(_points(under)[:, 1], -0.25)
+    sides = procc.build(str(proc_file(SLAB + "place sphere(0.01) on slab count 50 "
+                                             "slope [80, 100] height [0.5, 1]\n")))
+    p = _points(sides)
+    assert np.all((np.isclose(np.abs(p[:, 0]), 1) | np.isclose(np.abs(p[:, 2]), 1)))
+    assert np.all(p[:, 1] >= 0.0)
+
+
+def test_align_on_an_object_follows_its_faces(proc_file: ProcFile, tmp_path: Path) -> None:
+    path = proc_file(SLAB + "place cone(0.1, 0.02, 0) on slab count 40 align on\n")
+    scene = procc.build(str(path))
+    copies = [c for o in scene.objects if isinstance(o.shape, ir.Group)
+              for c in o.shape.children if isinstance(c.shape, ir.Cone)]
+    assert len(copies) == 40
+    for c in copies:
+        at, up = c.transform[:3, 3], c.transform[:3, 1]
+        q = np.abs(at) - np.array([1.0, 0.25, 1.0])
+        face = np.argmax(q)                          # the face the copy stands on
+        want = np.zeros(3)
+        want[face] = np.sign(at[face])
+        assert np.allclose(up, want, atol=1e-9)
+
+
+def test_a_group_moves_an_object_and_its_cover_together(proc_file: ProcFile,
+                                                        tmp_path: Path) -> None:
+    path = proc_file("ifs slab { base box(4)  depth 1  maps { scale [0.5, 0.125, 0.5] } }\n"
+                     "place group {\n  slab\n  sphere(0.01) on slab count 30\n} at [5, 1, 0]\n")
+    scene = procc.build(str(path))
+    (g,) = scene.objects
+    cover = next(c for c in g.shape.children if isinstance(c.shape, ir.Group))
+    pts = np.array([(g.transform @ c.transform)[:3, 3] for c in cover.shape.children])
+    assert pts.shape == (30, 3)
+    assert _on_slab(pts - np.array([5.0, 1.0, 0.0])).max() < 1e-9
+
+
+def test_too_many_copies_on_an_object_is_a_located_error(proc_file: ProcFile,
+                                                         tmp_path: Path) -> None:
+    proc_file(SLAB + "place sphere(0.01) on slab count 500 spacing 0.5\n")
+    done = run_procc("scene.proc", "-o", "s.pov", cwd=tmp_path, timeout=120)
+    assert done.returncode == 1
+    assert "scene.proc:3:34: error: cannot scatter 500 copies on 'slab': only" in done.stderr

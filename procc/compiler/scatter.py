@@ -1,4 +1,5 @@
-"""`place X on TERRAIN count N …`: exactly N copies of X on a terrain's surface.
+"""`place X on TERRAIN count N …`: exactly N copies of X on a terrain's surface, or on any
+declared object's (`place moss on boulder count 200`).
 
 The modifiers after `on` (see docs/language.md, "Scattering"): `count N` (exact), `spacing D`
 (no two copies closer than D: Poisson-disk), `density EXPR` (a map over the scene's x and z,
@@ -54,17 +55,36 @@ def _pair(v: Any, m: ast.Modifier, lo: float, hi: float) -> tuple[float, float]:
     return float(a[0]), float(a[1])
 
 
-def _terrain(ev: Any, m: ast.Modifier, resolver: Any) -> tuple[str, Any]:
+def _surface(ev: Any, m: ast.Modifier, resolver: Any) -> tuple[str, Any, bool]:
+    """The declaration to scatter on, built: its key, its terrain sampler (None in check
+    mode) and whether it is an object other than a terrain."""
     v = eval_in(m.value, resolver, np.random.default_rng(0), symbols_ok=True)
     if isinstance(v, DeclRef):
         v = v.call_value([], {}, m.value.span)
-    if not isinstance(v, DeclInstance) or v.ref.decl.kind != "terrain":
+    if not isinstance(v, DeclInstance) or v.ref.decl.kind in ("material", "escape"):
         what = f"the {v.ref.decl.kind} '{v.ref.decl.name}'" if isinstance(v, DeclInstance) \
             else describe(v)
-        raise EvalError(f"`on` takes a terrain, not {what}", m.value.span,
-                        hint="scatter on a terrain declaration: place tree on valley count 30")
+        raise EvalError(f"`on` takes a terrain or a declared object, not {what}", m.value.span,
+                        hint="place tree on valley count 30, place moss on boulder count 200")
     key = ev.build(v, m.value.span)
-    return key, ev.built[key].extra.get("sampler")
+    if v.ref.decl.kind == "terrain":
+        return key, ev.built[key].extra.get("sampler"), False
+    return key, None, True
+
+
+def _triangles(ev: Any, key: str, span: Any) -> tuple[np.ndarray, np.ndarray]:
+    """The surface of a declared object as it is declared (its own placement), meshed by
+    manifold3d as the mesh outputs mesh it."""
+    from procc import meshing            # manifold3d: only when a scene needs it
+    from procc.errors import BackendError
+    scene = ir.Scene(declarations=dict(ev.declarations), max_triangles=ev.options.max_triangles)
+    try:
+        v, f = meshing.mesh_arrays(meshing.ManifoldBuilder(scene).build(ev.declarations[key]))
+    except BackendError as err:
+        raise EvalError(f"cannot scatter on '{key}': {err.message}", span) from None
+    if len(f) == 0:
+        raise EvalError(f"cannot scatter on '{key}': it has no surface", span)
+    return v, f.astype(np.int64)
 
 
 def scatter(ev: Any, item: ast.ShapeItem, mods: dict[str, ast.Modifier], resolver: Any,
@@ -72,7 +92,7 @@ def scatter(ev: Any, item: ast.ShapeItem, mods: dict[str, ast.Modifier], resolve
             variants_of: DeclInstance | None) -> ir.Placed:
     """The copies of ``shape`` on the terrain; ``m`` is its transform with the other
     modifiers applied (each copy is ``m`` then its turn, tilt and place on the ground)."""
-    terrain, sampler = _terrain(ev, mods["on"], resolver)
+    terrain, sampler, on_object = _surface(ev, mods["on"], resolver)
     values = {k: eval_in(v.value, resolver, rng) for k, v in mods.items()
               if k not in ("on", "density")}
     count_mod = mods.get("count")
@@ -89,7 +109,8 @@ def scatter(ev: Any, item: ast.ShapeItem, mods: dict[str, ast.Modifier], resolve
         if "spacing" in mods else 0.0
     if spacing < 0:
         raise EvalError("spacing must be >= 0", mods["spacing"].value.span)
-    slope = _pair(values["slope"], mods["slope"], 0, 90) if "slope" in mods else None
+    slope = _pair(values["slope"], mods["slope"], 0, 180 if on_object else 90) \
+        if "slope" in mods else None
     height = _pair(values["height"], mods["height"], 0, 1) if "height" in mods else None
     align = 0.0
     if "align" in mods:
@@ -110,17 +131,25 @@ def scatter(ev: Any, item: ast.ShapeItem, mods: dict[str, ast.Modifier], resolve
         variants = int(nv)
     density = None
     if "density" in mods:
-        fn = ExprCompiler(resolver, runtime=frozenset({"x", "z"})).compile(mods["density"].value)
+        names = frozenset({"x", "y", "z"} if on_object else {"x", "z"})
+        fn = ExprCompiler(resolver, runtime=names).compile(mods["density"].value)
         span = mods["density"].value.span
 
-        def density(x: np.ndarray, z: np.ndarray) -> np.ndarray:
-            v = fn(Ctx(env={"x": x, "z": z}, n=len(x), rng=rng))
+        def density(x: np.ndarray, z: np.ndarray, y: np.ndarray | None = None) -> np.ndarray:
+            env = {"x": x, "z": z} if y is None else {"x": x, "y": y, "z": z}
+            v = fn(Ctx(env=env, n=len(x), rng=rng))
             out = np.broadcast_to(np.asarray(v, dtype=float), x.shape)
             if out.dtype.kind != "f":
                 raise EvalError(f"the density must be a number, got {describe(v)}", span)
             return out
-    if ev.options.check_only or sampler is None:
+    if ev.options.check_only or (sampler is None and not on_object):
         return ir.Placed(ir.Group(()), name=shape.name, origin=item.span)
+    if on_object:
+        x, y, z, normals = _on_object(ev, terrain, count, rng, spacing, slope, height, density,
+                                      count_mod.value.span)
+        normals = normals if align > 0 else None
+        return _copies(ev, item, shape, m, material, variants_of, variants, rng, terrain,
+                       count, spacing, x, y, z, normals, align)
     sx, _, sz = sampler.size
     lo_h, hi_h = float(sampler.heights.min()), float(sampler.heights.max())
 
@@ -148,6 +177,44 @@ def scatter(ev: Any, item: ast.ShapeItem, mods: dict[str, ast.Modifier], resolve
         gz = (sampler.height(x, z + d) - sampler.height(x, z - d)) / (2 * d)
         normals = np.stack([-gx, np.ones_like(gx), -gz], axis=1)
         normals /= np.linalg.norm(normals, axis=1, keepdims=True)
+    return _copies(ev, item, shape, m, material, variants_of, variants, rng, terrain, count,
+                   spacing, x, y, z, normals, align)
+
+
+def _on_object(ev: Any, key: str, count: int, rng: np.random.Generator, spacing: float,
+               slope: tuple[float, float] | None, height: tuple[float, float] | None,
+               density: Any, span: Any) -> tuple[np.ndarray, ...]:
+    """Points on a declared object's surface (x, y, z) and the normals there."""
+    v, f = _triangles(ev, key, span)
+    lo_y, hi_y = float(v[:, 1].min()), float(v[:, 1].max())
+
+    def allowed(p: np.ndarray, n: np.ndarray) -> np.ndarray:
+        ok = np.ones(len(p), dtype=bool)
+        if slope is not None:
+            s = np.degrees(np.arccos(np.clip(n[:, 1], -1.0, 1.0)))
+            ok &= (s >= slope[0]) & (s <= slope[1])
+        if height is not None:
+            h = (p[:, 1] - lo_y) / max(hi_y - lo_y, 1e-300)
+            ok &= (h >= height[0]) & (h <= height[1])
+        return ok
+    field = None if density is None else (lambda p: density(p[:, 0], p[:, 2], p[:, 1]))
+    try:
+        pts, normals = kernel.on_surface(count, v, f, rng, spacing=spacing,
+                                         allowed=allowed if slope or height else None,
+                                         density=field)
+    except ValueError as err:
+        raise EvalError(f"cannot scatter {count:,} copies on '{key}': {err}", span,
+                        hint="lower the count or the spacing, or widen the slope, height or "
+                        "density limits") from None
+    return pts[:, 0], pts[:, 1], pts[:, 2], normals
+
+
+def _copies(ev: Any, item: ast.ShapeItem, shape: ir.Placed, m: np.ndarray,
+            material: str | None, variants_of: DeclInstance | None, variants: int,
+            rng: np.random.Generator, terrain: str, count: int, spacing: float,
+            x: np.ndarray, y: np.ndarray, z: np.ndarray, normals: np.ndarray | None,
+            align: float) -> ir.Placed:
+    """The copies at the points (x, y, z), turned at random, tilted toward the normals."""
     frames = kernel.frames(x, y, z, rng.uniform(0.0, 360.0, count), normals, align) @ m
     ev.scatter_stats.append({
         "name": f"{shape.name or type(shape.shape).__name__.lower()} on {terrain}",

@@ -11,10 +11,12 @@ Pure numpy; the same rng state gives the same points.
 
 from __future__ import annotations
 
+import itertools
 import math
 from typing import Callable
 
 import numpy as np
+import numpy.typing as npt
 
 from procc.compiler.kernels.arrays import BoolArray, FloatArray
 
@@ -34,14 +36,10 @@ def scatter(count: int, bounds: tuple[float, float, float, float], rng: np.rando
     if not spacing >= 0 or not math.isfinite(spacing):
         raise ValueError(f"spacing must be >= 0, got {spacing}")
     tries = max_tries if max_tries is not None else 60 * count + 10_000
-    xs: list[float] = []
-    zs: list[float] = []
-    cell = spacing / math.sqrt(2.0) if spacing > 0 else 0.0
-    grid: dict[tuple[int, int], int] = {}
-    s2 = spacing * spacing
+    disk = _Disk(spacing, (x0, z0))
     thrown = 0
-    while len(xs) < count and thrown < tries:
-        n = min(max(4 * (count - len(xs)), 256), tries - thrown)
+    while len(disk.kept) < count and thrown < tries:
+        n = min(max(4 * (count - len(disk.kept)), 256), tries - thrown)
         thrown += n
         cx = rng.uniform(x0, x1, n)
         cz = rng.uniform(z0, z1, n)
@@ -49,25 +47,102 @@ def scatter(count: int, bounds: tuple[float, float, float, float], rng: np.rando
         if allowed is not None:
             keep &= np.asarray(allowed(cx, cz), dtype=bool)
         if density is not None:
-            d = np.asarray(density(cx, cz), dtype=float)
-            if not np.all(np.isfinite(d)):
-                raise ValueError("the density is not a finite number everywhere")
-            keep &= rng.random(n) < np.clip(d, 0.0, 1.0)
-        for x, z in zip(cx[keep].tolist(), cz[keep].tolist()):
-            if cell > 0:
-                gi, gj = int((x - x0) // cell), int((z - z0) // cell)
-                if any((x - xs[k]) ** 2 + (z - zs[k]) ** 2 < s2
-                       for a in range(gi - 2, gi + 3) for b in range(gj - 2, gj + 3)
-                       if (k := grid.get((a, b), -1)) >= 0):
-                    continue
-                grid[(gi, gj)] = len(xs)
-            xs.append(x)
-            zs.append(z)
-            if len(xs) == count:
+            keep &= rng.random(n) < _chance(density(cx, cz))
+        disk.take(np.stack([cx[keep], cz[keep]], axis=1), count)
+    if len(disk.kept) < count:
+        raise ValueError(f"only {len(disk.kept):,} of {count:,} fit (after {thrown:,} tries)")
+    pts = np.array(disk.kept, dtype=float).reshape(-1, 2)
+    return pts[:, 0].copy(), pts[:, 1].copy()
+
+
+def _chance(d: FloatArray) -> FloatArray:
+    d = np.asarray(d, dtype=float)
+    if not np.all(np.isfinite(d)):
+        raise ValueError("the density is not a finite number everywhere")
+    return np.clip(d, 0.0, 1.0)
+
+
+class _Disk:
+    """Points kept so far, none closer than ``spacing`` to another (in 2 or 3 dimensions), on
+    a grid of cells of side spacing / √d, so a check looks at the 5^d cells around."""
+
+    def __init__(self, spacing: float, origin: tuple[float, ...]) -> None:
+        self.kept: list[tuple[float, ...]] = []
+        self.origin = origin
+        self.cell = spacing / math.sqrt(len(origin)) if spacing > 0 else 0.0
+        self.s2 = spacing * spacing
+        self.grid: dict[tuple[int, ...], int] = {}
+        self.around = list(itertools.product(range(-2, 3), repeat=len(origin)))
+
+    def take(self, candidates: FloatArray, count: int) -> list[int]:
+        """Keep the candidates (rows) that keep the spacing, in order, up to ``count`` kept;
+        their row numbers."""
+        rows = []
+        kept, grid, cell, s2, o = self.kept, self.grid, self.cell, self.s2, self.origin
+        for i, p in enumerate(map(tuple, candidates.tolist())):
+            if len(kept) == count:
                 break
-    if len(xs) < count:
-        raise ValueError(f"only {len(xs):,} of {count:,} fit (after {thrown:,} tries)")
-    return np.array(xs, dtype=float), np.array(zs, dtype=float)
+            if cell > 0:
+                g = tuple(int((c - c0) // cell) for c, c0 in zip(p, o))
+                if any(sum((a - b) ** 2 for a, b in zip(p, kept[k])) < s2
+                       for d in self.around
+                       if (k := grid.get(tuple(a + b for a, b in zip(g, d)), -1)) >= 0):
+                    continue
+                grid[g] = len(kept)
+            kept.append(p)
+            rows.append(i)
+        return rows
+
+
+SurfaceMask = Callable[[FloatArray, FloatArray], BoolArray]      # (points, normals) -> ok
+SurfaceField = Callable[[FloatArray], FloatArray]                # points -> 0..1
+
+
+def on_surface(count: int, vertices: FloatArray, faces: npt.NDArray[np.int64],
+               rng: np.random.Generator, *, spacing: float = 0.0,
+               allowed: SurfaceMask | None = None, density: SurfaceField | None = None,
+               max_tries: int | None = None) -> tuple[FloatArray, FloatArray]:
+    """``count`` points on a triangle mesh, uniform by area (a triangle chosen by its area, a
+    point uniform in it), no two closer than ``spacing`` (in space), where ``allowed(points,
+    normals)`` holds and a uniform draw falls below ``density(points)``; the points (N, 3) and
+    their triangles' unit normals (N, 3), in the order they were accepted."""
+    v = np.asarray(vertices, dtype=float)
+    f = np.asarray(faces, dtype=np.int64)
+    if count < 0:
+        raise ValueError(f"count must be >= 0, got {count}")
+    if not spacing >= 0 or not math.isfinite(spacing):
+        raise ValueError(f"spacing must be >= 0, got {spacing}")
+    a, b, c = v[f[:, 0]], v[f[:, 1]], v[f[:, 2]]
+    cross = np.cross(b - a, c - a)
+    area = 0.5 * np.linalg.norm(cross, axis=1)
+    total = float(area.sum()) if len(f) else 0.0
+    if not total > 0 or not math.isfinite(total):
+        raise ValueError("the surface to scatter on has no area")
+    cum = np.cumsum(area) / total
+    unit = cross / np.maximum(2.0 * area, 1e-300)[:, None]
+    tries = max_tries if max_tries is not None else 60 * count + 10_000
+    disk = _Disk(spacing, tuple(float(x) for x in v.min(axis=0)))
+    normals: list[FloatArray] = []
+    thrown = 0
+    while len(disk.kept) < count and thrown < tries:
+        n = min(max(4 * (count - len(disk.kept)), 256), tries - thrown)
+        thrown += n
+        tri = np.minimum(np.searchsorted(cum, rng.random(n), side="right"), len(f) - 1)
+        r1, r2 = np.sqrt(rng.random(n)), rng.random(n)
+        pts = ((1 - r1)[:, None] * a[tri] + (r1 * (1 - r2))[:, None] * b[tri]
+               + (r1 * r2)[:, None] * c[tri])
+        nrm = unit[tri]
+        keep = np.ones(n, dtype=bool)
+        if allowed is not None:
+            keep &= np.asarray(allowed(pts, nrm), dtype=bool)
+        if density is not None:
+            keep &= rng.random(n) < _chance(density(pts))
+        rows = disk.take(pts[keep], count)
+        normals.append(nrm[keep][rows])
+    if len(disk.kept) < count:
+        raise ValueError(f"only {len(disk.kept):,} of {count:,} fit (after {thrown:,} tries)")
+    return (np.array(disk.kept, dtype=float).reshape(-1, 3),
+            np.concatenate(normals).reshape(-1, 3) if normals else np.zeros((0, 3)))
 
 
 def frames(x: FloatArray, y: FloatArray, z: FloatArray, yaw: FloatArray,
@@ -85,7 +160,9 @@ def frames(x: FloatArray, y: FloatArray, z: FloatArray, yaw: FloatArray,
         axis = np.cross(np.broadcast_to(up, target.shape), target)
         sin_a = np.linalg.norm(axis, axis=1)
         cos_a = target[:, 1]
-        k = np.where(sin_a[:, None] > 1e-12, axis / np.maximum(sin_a, 1e-300)[:, None], 0.0)
+        # upside down (the underside of an object): half a turn about x
+        flip = np.where(cos_a[:, None] < 0, np.array([1.0, 0.0, 0.0]), 0.0)
+        k = np.where(sin_a[:, None] > 1e-12, axis / np.maximum(sin_a, 1e-300)[:, None], flip)
         kx = np.zeros((n, 3, 3))
         kx[:, 0, 1], kx[:, 0, 2], kx[:, 1, 0] = -k[:, 2], k[:, 1], k[:, 2]
         kx[:, 1, 2], kx[:, 2, 0], kx[:, 2, 1] = -k[:, 0], -k[:, 1], k[:, 0]

@@ -312,3 +312,26 @@ def test_plants_stdlib_all_build(tmp_path: Path) -> None:
     assert all(s["segments"] > 0 for s in scene.stats)
     pov = procc.emit(scene, "pov").decode()
     assert pov.count("#declare D_plants_") >= len(names)
+
+
+def _cone_batches(shape: object) -> list:
+    from procc.compiler import ir
+    if isinstance(shape, ir.ConeBatch):
+        return [shape]
+    if isinstance(shape, ir.Group):
+        return [b for c in shape.children for b in _cone_batches(c.shape)]
+    return []
+
+
+def test_width_is_a_diameter_and_palette_indices_wrap(tmp_path: Path) -> None:
+    """What docs/language.md says bites: `width 0.1` draws radius 0.05, and '(5) with four
+    colours is colour 1."""
+    path = tmp_path / "w.proc"
+    path.write_text("lsystem l {\n  axiom '(5)F\n  iterations 0\n  width 0.1\n"
+                    "  palette [[1, 0, 0], [0, 1, 0], [0, 0, 1], [1, 1, 0]]\n}\nplace l\n",
+                    encoding="utf-8")
+    ev = procc.evaluator(str(path))
+    (batch,) = [b for d in ev.declarations.values() for b in _cone_batches(d.shape)]
+    np.testing.assert_allclose([batch.r_start[0], batch.r_end[0]], [0.05, 0.05])
+    (placed,) = ev.scene.objects
+    assert ev.materials[placed.material].color == (0.0, 1.0, 0.0)

@@ -341,8 +341,8 @@ def test_a_damaged_still_is_refused(proc_file: ProcFile, tmp_path: Path, capsys:
     Image.new("RGB", (64, 48), (200, 10, 10)).save(good)
     half = good.read_bytes()[:60]
 
-    def truncating(cmd: list[str], cwd: str, timeout: object, feed: object = None
-                   ) -> tuple[int, str]:
+    def truncating(cmd: list[str], cwd: str, timeout: object, feed: object = None,
+                   **kw: object) -> tuple[int, str]:
         target = next(a[2:] for a in cmd if a.startswith("+O"))
         with open(os.path.join(cwd, target), "wb") as f:
             f.write(half)

@@ -478,8 +478,13 @@ def random_fault_planet(
     great circles.
 
     Each fault has a uniformly random normal n; vertices with ``v . n > 0`` get +1, the others
-    -1.  The summed displacement is scaled so that its largest magnitude is ``amplitude``; the
-    radius is ``1 + displacement``.
+    -1.  A step across a great circle has its spherical-harmonic power on the odd degrees l,
+    falling as 1/l**2, so degree 1 (a linear function ``c . v``) holds 8/pi**2 ~ 0.81 of the
+    sum's variance on average: left in, it splits the planet into a land and a sea hemisphere
+    along a nearly straight coast.  Its least-squares fit over the vertices is subtracted
+    (the sum stays odd, ``d(-v) = -d(v)``, so the mean radius stays 1).  The displacement is
+    then scaled so that its largest magnitude is ``amplitude``; the radius is
+    ``1 + displacement``.
 
     Parameters
     ----------
@@ -508,6 +513,9 @@ def random_fault_planet(
     for k0 in range(0, faults, chunk):
         side = v @ normals[k0:k0 + chunk].T  # (V, chunk) bounded by _FAULT_CHUNK entries
         disp += np.count_nonzero(side > 0.0, axis=1) * 2.0 - side.shape[1]
+    if faults:
+        dipole, *_ = np.linalg.lstsq(v, disp, rcond=None)
+        disp -= v @ dipole
     peak = np.abs(disp).max() if faults else 0.0
     if peak > 0.0:
         disp *= amplitude / peak

@@ -12,7 +12,6 @@ import json
 import os
 import queue
 import re
-import signal
 import socket
 import struct
 import subprocess
@@ -28,6 +27,7 @@ import pytest
 from PIL import Image
 
 from conftest import PYTHON, ROOT, needs_povray
+from procs import LineProcess, edit
 from imagediff import assert_matches_golden, compare_images
 
 WAIT = 90.0         # seconds a test waits at most (a busy machine is slow, not broken)
@@ -75,7 +75,7 @@ place sphere(0.6) at [frame - 1, 0.6, 0]
 # ---- the server, in a process of its own ----------------------------------------------------
 
 
-class Served:
+class Served(LineProcess):
     """``procc serve`` in a process of its own (its private folder under ``tmp``); its
     stderr lines as they come."""
 
@@ -83,36 +83,9 @@ class Served:
         self.tmp = cwd / "tmp"
         self.tmp.mkdir(exist_ok=True)
         env = dict(os.environ, PYTHONPATH=str(ROOT), PROCC_PROGRESS="off", TMPDIR=str(self.tmp))
-        self.proc = subprocess.Popen([PYTHON, "-m", "procc", "serve", *args], cwd=cwd, env=env,
-                                     stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
-                                     stderr=subprocess.STDOUT, text=True)
-        self.lines: queue.Queue[str] = queue.Queue()
-        self.seen: list[str] = []
-        threading.Thread(target=self._read, daemon=True).start()
+        super().__init__([PYTHON, "-m", "procc", "serve", *args], cwd, env)
         self.url = re.search(r"at (http://\S+/)$",
                              self.expect(r"^procc: serving .* at http://")[-1]).group(1)
-
-    def _read(self) -> None:
-        assert self.proc.stdout is not None
-        for line in self.proc.stdout:
-            self.lines.put(line.rstrip("\n"))
-
-    def expect(self, pattern: str, timeout: float = WAIT) -> list[str]:
-        got: list[str] = []
-        end = time.monotonic() + timeout
-        while True:
-            left = end - time.monotonic()
-            if left <= 0 or (self.proc.poll() is not None and self.lines.empty()):
-                raise AssertionError(f"no line matching {pattern!r}; output so far:\n"
-                                     + "\n".join(self.seen))
-            try:
-                line = self.lines.get(timeout=min(left, 0.5))
-            except queue.Empty:
-                continue
-            self.seen.append(line)
-            got.append(line)
-            if re.search(pattern, line):
-                return got
 
     def get(self, route: str) -> bytes:
         with urllib.request.urlopen(self.url + route.lstrip("/"), timeout=WAIT) as r:
@@ -120,15 +93,6 @@ class Served:
 
     def state(self) -> dict[str, Any]:
         return json.loads(self.get("/state"))
-
-    def interrupt(self) -> int:
-        self.proc.send_signal(signal.SIGINT)
-        return self.proc.wait(timeout=WAIT)
-
-    def close(self) -> None:
-        if self.proc.poll() is None:
-            self.proc.kill()
-            self.proc.wait()
 
 
 @pytest.fixture
@@ -143,15 +107,6 @@ def serve(made: list[Served], cwd: Path, *args: str) -> Served:
     s = Served(cwd, *args)
     made.append(s)
     return s
-
-
-def edit(path: Path, old: str, new: str) -> None:
-    """Save as an editor does: a new file renamed over the old one."""
-    text = path.read_text()
-    assert old in text
-    tmp = path.with_name(path.name + ".new~")
-    tmp.write_text(text.replace(old, new, 1))
-    os.replace(tmp, path)
 
 
 # ---- the browser ----------------------------------------------------------------------------

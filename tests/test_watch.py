@@ -6,10 +6,7 @@ from __future__ import annotations
 
 import io
 import os
-import queue
 import re
-import signal
-import subprocess
 import threading
 import time
 from pathlib import Path
@@ -19,11 +16,11 @@ import pytest
 from PIL import Image
 
 from conftest import PYTHON, ROOT, needs_povray
+from procs import WAIT, LineProcess, edit
 from procc import watch as W
 from procc.errors import ProcError
 from procc.settings import Options
 
-WAIT = 60.0     # seconds a test waits for a line at most (a busy machine is slow, not broken)
 
 SCENE = """import "parts"
 scene {
@@ -47,50 +44,13 @@ repeat i in 0..399 {
 """
 
 
-class Watcher:
+class Watcher(LineProcess):
     """``procc watch`` in a process of its own; its stderr lines, read as they come."""
 
     def __init__(self, cwd: Path, *args: str) -> None:
         env = dict(os.environ, PYTHONPATH=str(ROOT), PROCC_PROGRESS="off")
         code = "import sys; from procc.watch import main; sys.exit(main())"
-        self.proc = subprocess.Popen([PYTHON, "-c", code, *args], cwd=cwd, env=env,
-                                     stdin=subprocess.DEVNULL, stdout=subprocess.PIPE,
-                                     stderr=subprocess.STDOUT, text=True)
-        self.lines: queue.Queue[str] = queue.Queue()
-        self.seen: list[str] = []
-        threading.Thread(target=self._read, daemon=True).start()
-
-    def _read(self) -> None:
-        assert self.proc.stdout is not None
-        for line in self.proc.stdout:
-            self.lines.put(line.rstrip("\n"))
-
-    def expect(self, pattern: str, timeout: float = WAIT) -> list[str]:
-        """The lines up to and including the first that matches ``pattern`` (a regex)."""
-        got: list[str] = []
-        end = time.monotonic() + timeout
-        while True:
-            left = end - time.monotonic()
-            if left <= 0:
-                raise AssertionError(f"no line matching {pattern!r} in {timeout} s; "
-                                     f"output so far:\n" + "\n".join(self.seen))
-            try:
-                line = self.lines.get(timeout=left)
-            except queue.Empty:
-                continue
-            self.seen.append(line)
-            got.append(line)
-            if re.search(pattern, line):
-                return got
-
-    def interrupt(self) -> int:
-        self.proc.send_signal(signal.SIGINT)
-        return self.proc.wait(timeout=WAIT)
-
-    def close(self) -> None:
-        if self.proc.poll() is None:
-            self.proc.kill()
-            self.proc.wait()
+        super().__init__([PYTHON, "-c", code, *args], cwd, env)
 
 
 @pytest.fixture
@@ -105,16 +65,6 @@ def start(made: list[Watcher], cwd: Path, *args: str) -> Watcher:
     w = Watcher(cwd, *args)
     made.append(w)
     return w
-
-
-def edit(path: Path, old: str, new: str) -> None:
-    """Save ``path`` with ``old`` replaced by ``new``, as an editor does: a new file renamed
-    over the old one."""
-    text = path.read_text()
-    assert old in text
-    tmp = path.with_name(path.name + ".new~")
-    tmp.write_text(text.replace(old, new, 1))
-    os.replace(tmp, path)
 
 
 def png_size(path: Path) -> tuple[int, int]:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import gc
 import json
 import os
 import signal
@@ -309,6 +310,17 @@ def main(argv: Sequence[str] | None = None) -> int:
         budget = None                   # watch keeps the budget per rebuild, not for itself
     elif budget is None and getattr(args, "sandbox", False):
         budget = sandbox.DEFAULT_SECONDS          # untrusted input: the time limit is on
+    rc = _guarded(command, args, sources, budget)
+    if rc:
+        # an error's traceback keeps the meshing's manifold3d objects alive in reference
+        # cycles: free them now, or nanobind reports them as leaked when Python exits
+        gc.collect()
+    return rc
+
+
+def _guarded(command: str | None, args: argparse.Namespace, sources: dict[str, str],
+             budget: float | None) -> int:
+    """``run``, with every way it can fail turned into a message and an exit status."""
     try:
         with _stop_signals(budget):
             return run(command, args, sources)

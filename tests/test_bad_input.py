@@ -135,3 +135,17 @@ def test_unknown_output_extension(tmp_path: Path) -> None:
     assert done.returncode == 1 and "Traceback" not in done.stderr
     assert done.stderr.startswith("procc: error: cannot tell the output format of 'out.docx'")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["bad.proc"]
+
+
+@pytest.mark.parametrize("text, message", [
+    ("lsystem l {\n  axiom F\n  angle angle 40\n}\nplace l\n",
+     "bad.proc:3:3: error: 'angle' needs a value"),
+    ('import "plants"\necosystem e {\n  area [-2, -2] to [2, 2]\n  species s { model '
+     "plants.bush(n: 2)  seedlings 3  radius radius 0.3  max_radius 0.5 }\n}\nplace e\n",
+     "bad.proc:4:53: error: 'radius' needs a value"),
+])
+def test_a_property_word_left_without_its_value(tmp_path: Path, text: str, message: str) -> None:
+    """A word whose value was lost in an edit (`angle angle 40`) is an error at the first one,
+    not silently overridden by the second."""
+    err = _fails_cleanly(tmp_path, _write(tmp_path, text.encode()))
+    assert err.startswith(message) and "given again later" in err

@@ -45,7 +45,13 @@ class Props:
         return [e for e in self.entries if isinstance(e, ast.Item) and e.key == key]
 
     def item(self, key: str) -> ast.Item | None:
+        """The last ``key`` item (a property given again overrides, as in POV-Ray); an earlier
+        one with nothing after it (``angle angle 40``, a value lost in an edit) is an error."""
         found = self.items(key)
+        for it in found[:-1]:
+            if not it.args and it.block is None:
+                raise EvalError(f"'{key}' needs a value", it.key_span or it.span,
+                                hint=f"'{key}' is given again later; delete this one")
         return found[-1] if found else None
 
     def has(self, key: str) -> bool:

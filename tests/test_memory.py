@@ -126,6 +126,19 @@ def test_long_axiom_to_openscad_is_refused_before_manifold(tmp_path: Path) -> No
     assert _mib(err) > 4096
 
 
+def test_meshing_refused_under_a_time_budget_leaves_no_leak_report(tmp_path: Path) -> None:
+    """Found by the fuzz: a meadow whose daisies are dense everywhere, written to .scad under
+    --max-seconds and a lower --max-memory, is refused at the species with nothing after the
+    error (manifold3d objects kept in the error's reference cycles were reported as leaked by
+    nanobind when Python exited)."""
+    src = (ROOT / "examples" / "meadow.proc").read_text()
+    src = src.replace("sin(x * 40) * sin(z * 40) * 3", "sin(x * 40) * sin(z * 40) * 1e6")
+    err = _refused(tmp_path, src, "26:11", "meshing 343 instances of 'plants.grass'",
+                   args=("--max-memory", "1500", "--max-seconds", "60", "-q"), out="out.scad")
+    assert "nanobind" not in err and "leaked" not in err, err
+    assert err.rstrip().endswith("(in MiB)"), err
+
+
 # ---- the lexer: no state per character --------------------------------------------------------
 
 @pytest.mark.parametrize("text", ['let a = "' + "x" * 10_000_000 + '"\nplace sphere(1)\n',

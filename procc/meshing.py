@@ -254,6 +254,15 @@ def segment_frames(d: np.ndarray) -> np.ndarray:
     return np.stack([u, v, w], axis=2)
 
 
+def placed_arrays(placed: ir.Placed, declarations: dict[str, ir.Placed],
+                  max_triangles: int) -> tuple[np.ndarray, np.ndarray]:
+    """The triangles of one placed shape (references resolved in ``declarations``), as the
+    mesh outputs mesh it: what a collider or a scattering surface made of an object uses.
+    Raises BackendError for a shape that cannot be meshed."""
+    scene = ir.Scene(declarations=dict(declarations), max_triangles=max_triangles)
+    return mesh_arrays(ManifoldBuilder(scene).build(placed))
+
+
 def mesh_arrays(m: Manifold) -> tuple[np.ndarray, np.ndarray]:
     """The triangles of a Manifold.
 

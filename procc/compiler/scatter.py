@@ -77,9 +77,9 @@ def _triangles(ev: Any, key: str, span: Any) -> tuple[np.ndarray, np.ndarray]:
     manifold3d as the mesh outputs mesh it."""
     from procc import meshing            # manifold3d: only when a scene needs it
     from procc.errors import BackendError
-    scene = ir.Scene(declarations=dict(ev.declarations), max_triangles=ev.options.max_triangles)
     try:
-        v, f = meshing.mesh_arrays(meshing.ManifoldBuilder(scene).build(ev.declarations[key]))
+        v, f = meshing.placed_arrays(ev.declarations[key], ev.declarations,
+                                     ev.options.max_triangles)
     except BackendError as err:
         raise EvalError(f"cannot scatter on '{key}': {err.message}", span) from None
     if len(f) == 0:

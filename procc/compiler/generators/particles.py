@@ -771,10 +771,8 @@ def _mesh_sdf(ctx: GenContext, placed: ir.Placed, span: SourceSpan, what: str) -
     from procc.errors import BackendError
     ctx.budget(_MESH_COLLIDER_BYTES, span, "the collider (simplify the shape)",
                f"collider {what}")
-    scene = ir.Scene(declarations=dict(ctx.ev.declarations),
-                     max_triangles=ctx.options.max_triangles)
     try:
-        v, f = meshing.mesh_arrays(meshing.ManifoldBuilder(scene).build(placed))
+        v, f = meshing.placed_arrays(placed, ctx.ev.declarations, ctx.options.max_triangles)
     except BackendError as err:
         raise EvalError(f"cannot collide with {what}: {err.message}", span,
                         hint="a collider must be a closed solid") from None
@@ -804,11 +802,11 @@ def _solid_or_mesh(ctx: GenContext, shape: ir.Shape, m: np.ndarray, span: Source
     if params is not None:
         solid = sdf.solid_from_matrix(type(shape).__name__.lower(), params, m)
         if solid is not None:
-            return SolidCollider(solid, restitution, friction, kill)
+            return SolidCollider(solid, restitution=restitution, friction=friction, kill=kill)
     if ctx.checking:
         return None                      # check mode: the grid is not made
-    return MeshCollider(_mesh_sdf(ctx, ir.Placed(shape, m), span, what), restitution, friction,
-                        kill)
+    return MeshCollider(_mesh_sdf(ctx, ir.Placed(shape, m), span, what),
+                        restitution=restitution, friction=friction, kill=kill)
 
 
 def _object_collider(ctx: GenContext, cs: ColliderShape, restitution: float, friction: float,

@@ -201,14 +201,16 @@ def _within_reach(dist: Callable[[FloatArray], FloatArray], xs: FloatArray, vs: 
     return (d > 0.0) & (d <= travel)
 
 
+@dataclass(frozen=True, slots=True, eq=False, kw_only=True)
 class _Swept:
     """Solids and meshes are swept: a path that passes through a thin part within a step
-    (and ends outside) is caught too, not only one that ends inside."""
+    (and ends outside) is caught too, not only one that ends inside.  A subclass holds the
+    shape and gives it by ``_shape()``; the response and the margin are given by name."""
 
-    __slots__ = ()
-
-    def _shape(self) -> Solid | MeshSDF:
-        raise NotImplementedError
+    restitution: float = 1.0
+    friction: float = 0.0
+    kill: bool = False
+    margin: float = 0.0
 
     def __post_init__(self: Any) -> None:
         check_response(self.restitution, self.friction)
@@ -253,10 +255,6 @@ class SolidCollider(_Swept):
     """
 
     solid: Solid
-    restitution: float = 1.0
-    friction: float = 0.0
-    kill: bool = False
-    margin: float = 0.0
 
     def _shape(self) -> Solid:
         return self.solid
@@ -278,10 +276,6 @@ class MeshCollider(_Swept):
     """
 
     sdf: MeshSDF
-    restitution: float = 1.0
-    friction: float = 0.0
-    kill: bool = False
-    margin: float = 0.0
 
     def _shape(self) -> MeshSDF:
         return self.sdf
